@@ -1,0 +1,38 @@
+"""Hydrostatic tank at d0 = 0.02 for 0.2 s (200 steps): the fast-tier regression.
+
+Bounds (physics, not printout): at d0 = 0.02 a free surface misplaced by one half spacing would cost
+rho0 g d0/2 / (rho0 g H) = 5 % at the bottom and about 8.7 % in the profile L2; the scheme must do clearly
+better than that, so both errors are held under 2 %. A fluid at rest must stay at rest: particles that drift
+by 1 % of d0 per step would move at 0.2 m/s; we hold max_speed < 0.02 m/s (the issue's acceptance bound).
+"""
+import json
+import os
+
+import pytest
+
+from cases.hydrostatic import Hydrostatic
+from tests.helpers import make_sim
+
+pytestmark = pytest.mark.regression
+
+
+def test_hydrostatic_coarse(tmp_out):
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.2)
+    res = sim.run()
+    s = res.summary
+    assert s["status"] == "ok", s.get("reason")
+    m = s["metrics"]
+    assert m["p_bottom_rel_error"] < 0.02
+    assert m["p_profile_rel_l2"] < 0.02
+    assert m["max_speed"] < 0.02
+    assert m["n_lost"] == 0
+    assert s["ksp"]["type"] == "cg" and s["ksp"]["iterations_max"] > 0
+    with open(os.path.join(tmp_out, "summary.json")) as fh:
+        on_disk = json.load(fh)
+    for key in ("case", "status", "params", "n_fluid", "n_wall", "steps", "t_end", "dt", "max_courant",
+                "wall_time_s", "time_per_phase_s", "ksp", "versions", "threads", "metrics"):
+        assert key in on_disk
+    assert set(on_disk["time_per_phase_s"]) == {"neighbors", "predictor", "assemble", "solve", "corrector",
+                                                "other"}
+    assert os.path.exists(os.path.join(tmp_out, "probes.csv"))
+    assert os.path.exists(os.path.join(tmp_out, "plots", "pressure_vs_depth.png"))

@@ -1,0 +1,57 @@
+"""run.py: user mistakes exit with status 2 and one sentence, never a traceback."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+RUN = os.path.join(ROOT, "scripts", "run.py")
+
+pytestmark = pytest.mark.unit
+
+
+def _run(*args, timeout=120):
+    return subprocess.run([sys.executable, RUN, *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=ROOT)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["nonexistent_case"], "unknown case"),
+    (["hydrostatic", "--set", "bogus=1"], "unknown parameter"),
+    (["hydrostatic", "--set", "alpha=abc"], "expected a number"),
+    (["hydrostatic", "--set", "alpha"], "NAME=VALUE"),
+    (["hydrostatic", "--d0", "-1"], "d0 must be positive"),
+    (["hydrostatic", "--d0", "0.03"], "multiple of d0"),
+    (["hydrostatic", "--set", "wall_velocity=sticky"], "slip or no_slip"),
+    (["hydrostatic", "--d00", "0.1"], "unknown option --d00"),
+    (["hydrostatic", "-options_file", "solvers/nope.opts"], "no such file"),
+    (["no/such/file.py"], "does not exist"),
+    ([], "no case given"),
+    (["hydrostatic", "--threads", "0"], "--threads"),
+    (["hydrostatic", "--d0", "x"], "invalid float"),
+])
+def test_bad_input_exits_2_without_traceback(args, words):
+    r = _run(*args)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr
+    assert words in r.stderr
+
+
+def test_bad_petsc_type_exits_2(tmp_path):
+    r = _run("hydrostatic", "--d0", "0.05", "--t-end", "0.001", "--out", str(tmp_path / "o"),
+             "-ksp_type", "not_a_ksp")
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and "PETSc" in r.stderr
+
+
+def test_broken_user_case_file(tmp_path):
+    f = tmp_path / "mycase.py"
+    f.write_text("import numpy as np\nraise RuntimeError('oops')\n")
+    r = _run(str(f))
+    assert r.returncode == 2 and "failed to import" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_list():
+    r = _run("--list")
+    assert r.returncode == 0 and "hydrostatic" in r.stdout

@@ -1,0 +1,67 @@
+"""The one place that starts Taichi.
+
+``init(arch="cpu", precision="f64", threads=None)`` is idempotent for equal settings and refuses to
+re-initialise with different ones (a re-init would silently invalidate every field already built).
+``float_type()`` gives the Taichi float of the chosen precision; kernels and fields use it.
+"""
+from __future__ import annotations
+
+import os
+
+import taichi as ti
+
+_state: dict | None = None
+_ARCHS = {"cpu": "cpu", "cuda": "cuda", "gpu": "gpu", "vulkan": "vulkan", "metal": "metal"}
+
+
+class BackendError(RuntimeError):
+    """Raised for an impossible backend request (unknown arch, conflicting re-init)."""
+
+
+def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
+         debug: bool = False, random_seed: int = 0) -> dict:
+    """Initialise Taichi once.
+
+    Parameters
+    ----------
+    arch : "cpu" | "cuda" | "gpu" | "vulkan" | "metal"
+    precision : "f64" | "f32" (PPE data handed to PETSc is always float64)
+    threads : CPU threads (None: all cores; tests pin 1 because atomics reorder sums)
+    """
+    global _state
+    if arch not in _ARCHS:
+        raise BackendError(f"unknown arch {arch!r}; valid: {', '.join(_ARCHS)}")
+    if precision not in ("f64", "f32"):
+        raise BackendError(f"unknown precision {precision!r}; valid: f64, f32")
+    want = {"arch": arch, "precision": precision, "threads": threads, "debug": debug}
+    if _state is not None:
+        if _state != want:
+            raise BackendError(f"Taichi already initialised with {_state}; cannot switch to {want}")
+        return _state
+    kwargs = dict(arch=getattr(ti, _ARCHS[arch]), default_fp=ti.f64 if precision == "f64" else ti.f32,
+                  default_ip=ti.i32, debug=debug, random_seed=random_seed, log_level=ti.WARN,
+                  offline_cache=True)
+    if threads is not None and arch == "cpu":
+        kwargs["cpu_max_num_threads"] = int(threads)
+    ti.init(**kwargs)
+    _state = want
+    return _state
+
+
+def is_initialized() -> bool:
+    return _state is not None
+
+
+def settings() -> dict:
+    if _state is None:
+        raise BackendError("tisph.backend.init() has not been called")
+    return dict(_state)
+
+
+def float_type():
+    """Taichi float type of the current precision."""
+    return ti.f64 if settings()["precision"] == "f64" else ti.f32
+
+
+def default_threads() -> int:
+    return os.cpu_count() or 1

@@ -1,0 +1,109 @@
+"""The case contract: what a scene provides to the simulation.
+
+A case is a small class (one module in ``cases/``, or a user's own file passed to ``scripts/run.py``):
+
+* ``name`` (str) and a docstring whose first line gives the title, runtime at defaults and citation;
+* ``Params``: a dataclass of every parameter, each with a default; ``--set NAME=VALUE``, ``--d0``,
+  ``--dt`` and ``--t-end`` override its fields; ``validate()`` on it returns a list of error sentences;
+* ``build(self) -> Scene``: particles (fluid and wall positions with wall distance and normal), the box
+  that bounds everything (neighbour grid) and the region the fluid may occupy (lost-particle check);
+* ``probes(self) -> list[Probe]``: what goes into probes.csv;
+* ``metrics(self, run) -> dict`` and ``plots(self, run, plot_dir)`` after the run (``run`` gives the final
+  particle arrays, the probe series and the summary so far).
+
+The call order is: Params -> validate -> build -> Simulation(scene) -> run -> metrics -> plots.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class CaseError(ValueError):
+    """A user mistake in a case, its parameters or its data: run.py prints it and exits 2."""
+
+
+@dataclass
+class Scene:
+    fluid_x: np.ndarray
+    wall_x: np.ndarray
+    wall_d: np.ndarray
+    wall_n: np.ndarray
+    box_lo: np.ndarray                  # neighbour-grid box (must contain every particle)
+    box_hi: np.ndarray
+    fluid_region: callable = None       # x (N,3) -> bool mask of allowed fluid positions (lost check)
+    wall_body: np.ndarray | None = None
+    notes: dict = field(default_factory=dict)
+
+
+@dataclass
+class Probe:
+    """A pressure probe (kind 'pressure', Pa): Shepard interpolation of fluid and wall-mapped pressures
+    at ``point``; see :func:`tisph.simulation.probes.sample_pressure`."""
+    name: str
+    point: tuple
+    kind: str = "pressure"
+
+
+class Case:
+    name = "case"
+    Params = None
+
+    def __init__(self, params):
+        self.params = params
+
+    # default no probes / metrics / plots
+    def probes(self):
+        return []
+
+    def metrics(self, run) -> dict:
+        return {}
+
+    def plots(self, run, plot_dir):
+        return []
+
+
+def params_to_dict(p) -> dict:
+    return {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+
+
+@dataclass
+class ISPHParams:
+    """Parameters every ISPH case shares (fields of :class:`tisph.schemes.ISPHConfig` plus run control).
+
+    A case's ``Params`` subclasses this and changes defaults or adds scene parameters.
+    """
+    d0: float = 0.01
+    dt: float = 1.0e-3
+    t_end: float = 1.0
+    rho0: float = 1000.0
+    nu: float = 1.0e-6
+    g: float = 9.81
+    h_factor: float = 1.2
+    alpha: float = 0.01
+    epsilon: float = 0.0
+    sgfgp_level: int = 0
+    wall_velocity: str = "slip"
+    surface_offset: float = 0.5
+    n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
+    les: bool = False
+    courant_max: float = 1.0
+    output_every: float = 0.0     # snapshot interval (s); 0: none
+    probe_every: float = 0.0      # probe interval (s); 0: every step
+
+    def validate(self) -> list:
+        from .schemes.config import ISPHConfig
+        errs = []
+        if self.t_end <= 0:
+            errs.append(f"t_end must be positive (got {self.t_end})")
+        if self.n_fs < 0:
+            errs.append(f"n_fs must be >= 0 (got {self.n_fs})")
+        if self.output_every < 0 or self.probe_every < 0:
+            errs.append("output_every and probe_every must be >= 0")
+        cfg = ISPHConfig(d0=self.d0, dt=self.dt, rho0=self.rho0, nu=self.nu, h_factor=self.h_factor,
+                         alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
+                         wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les)
+        errs += cfg.validate()
+        return errs

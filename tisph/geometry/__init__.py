@@ -1,0 +1,3 @@
+from .box import lattice_box, tank_walls
+
+__all__ = ["lattice_box", "tank_walls"]

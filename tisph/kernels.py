@@ -1,0 +1,75 @@
+"""Smoothing kernels (thesis 2.14-2.15) as Taichi functions.
+
+Cubic B-spline in 3D with support radius 2h (Monaghan & Lattanzio 1985):
+
+    W(q) = sigma * (1 - 1.5 q^2 + 0.75 q^3)   0 <= q < 1
+         = sigma * 0.25 (2 - q)^3             1 <= q < 2
+         = 0                                   q >= 2,     q = r / h,  sigma = 1 / (pi h^3)
+
+``dW/dr`` is returned by :func:`cubic_dwdr`; the kernel gradient is ``grad_W_ij = dW/dr * x_ij / r_ij``.
+The NumPy twins (``*_np``) serve tests and lattice sums.
+"""
+import math
+
+import numpy as np
+import taichi as ti
+
+SUPPORT = 2.0  # support radius in units of h
+
+
+@ti.func
+def cubic_w(r, h):
+    q = r / h
+    sigma = 1.0 / (math.pi * h * h * h)
+    w = 0.0
+    if q < 1.0:
+        w = sigma * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
+    elif q < 2.0:
+        w = sigma * 0.25 * (2.0 - q) ** 3
+    return w
+
+
+@ti.func
+def cubic_dwdr(r, h):
+    q = r / h
+    sigma = 1.0 / (math.pi * h * h * h * h)
+    dw = 0.0
+    if q < 1.0:
+        dw = sigma * (-3.0 * q + 2.25 * q * q)
+    elif q < 2.0:
+        dw = -sigma * 0.75 * (2.0 - q) ** 2
+    return dw
+
+
+def cubic_w_np(r, h):
+    q = np.asarray(r, dtype=float) / h
+    sigma = 1.0 / (math.pi * h ** 3)
+    return sigma * np.where(q < 1.0, 1.0 - 1.5 * q ** 2 + 0.75 * q ** 3,
+                            np.where(q < 2.0, 0.25 * np.clip(2.0 - q, 0, None) ** 3, 0.0))
+
+
+def cubic_dwdr_np(r, h):
+    q = np.asarray(r, dtype=float) / h
+    sigma = 1.0 / (math.pi * h ** 4)
+    return sigma * np.where(q < 1.0, -3.0 * q + 2.25 * q ** 2,
+                            np.where(q < 2.0, -0.75 * np.clip(2.0 - q, 0, None) ** 2, 0.0))
+
+
+def lattice_offsets(h_over_d0: float) -> np.ndarray:
+    """Offsets (in units of d0) of the cubic lattice points strictly inside the support 2h, self included."""
+    n = int(math.ceil(SUPPORT * h_over_d0)) + 1
+    g = np.arange(-n, n + 1)
+    pts = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3).astype(float)
+    r = np.linalg.norm(pts, axis=1)
+    return pts[r < SUPPORT * h_over_d0 - 1e-12]
+
+
+def lattice_kernel_sum(h_over_d0: float) -> float:
+    """sum_j W(r_j) d0^3 over a full cubic lattice (dimensionless; -> 1 as h/d0 grows)."""
+    pts = lattice_offsets(h_over_d0)
+    return float(np.sum(cubic_w_np(np.linalg.norm(pts, axis=1), h_over_d0)))
+
+
+def lattice_neighbor_count(h_over_d0: float) -> int:
+    """Neighbours of an interior lattice particle inside 2h, itself included (57 at h = 1.2 d0)."""
+    return int(len(lattice_offsets(h_over_d0)))

@@ -1,0 +1,13 @@
+"""Particle kinds (no magic integers)."""
+from enum import IntEnum
+
+
+class Kind(IntEnum):
+    FLUID = 0   # water particle, unknown of the PPE
+    WALL = 1    # fixed or moving SGFGP wall particle on the regular grid inside a solid (distance d, normal n)
+    VWM = 2     # virtual-wave-maker cell particle (boundary particle with prescribed velocity)
+
+
+FLUID = int(Kind.FLUID)
+WALL = int(Kind.WALL)
+VWM = int(Kind.VWM)

@@ -1,0 +1,195 @@
+"""Cell-linked-list neighbour search by counting sort + prefix sum (thesis A.2).
+
+Each step: (1) every particle gets the key of its cell (cell size = support 2h); (2) cells are counted
+(atomic integer adds, deterministic), (3) an exclusive prefix sum gives each cell's start, (4) a stable
+serial scatter gives each particle its new index, and the ParticleSet is permuted so that each cell's
+particles are contiguous and in the previous order (deterministic for any thread count); (5) the
+neighbour list is filled by scanning the 3 x 3 column-ranges of cells around each particle and keeping
+``r_ij < 2h``, self excluded.
+
+Because particles are sorted by cell and the cell ranges are visited in increasing cell id, every
+particle's neighbour list is in increasing index order; the PPE assembly relies on this to emit sorted
+CSR columns.
+
+Particles outside the grid box are clamped into the edge cells (distances stay exact) and counted in
+``n_out_of_grid``; the run stops on them as lost particles.
+"""
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from . import backend
+
+
+class NeighborOverflow(RuntimeError):
+    pass
+
+
+@ti.data_oriented
+class NeighborGrid:
+    def __init__(self, ps, lo, hi, support: float, max_neighbors: int = 96):
+        self.ps = ps
+        self.support = float(support)
+        self.lo_np = np.asarray(lo, dtype=np.float64)
+        hi = np.asarray(hi, dtype=np.float64)
+        dims = np.maximum(1, np.ceil((hi - self.lo_np) / self.support).astype(int))
+        self.dims_np = dims
+        self.n_cells = int(np.prod(dims))
+        if self.n_cells > 200_000_000:
+            raise ValueError(f"neighbour grid of {self.n_cells} cells is too large; shrink the domain box")
+        self.max_neighbors = int(max_neighbors)
+        f = backend.float_type()
+        cap = ps.capacity
+        self.lo = ti.Vector(self.lo_np.tolist(), dt=f)
+        self.dims = ti.Vector(dims.tolist(), dt=ti.i32)
+        self.key = ti.field(ti.i32, shape=cap)
+        self.new_index = ti.field(ti.i32, shape=cap)
+        self.cell_count = ti.field(ti.i32, shape=self.n_cells)
+        self.cell_start = ti.field(ti.i32, shape=self.n_cells + 1)
+        self.nbr = ti.field(ti.i32, shape=(cap, self.max_neighbors))
+        self.stats = ti.field(ti.i32, shape=3)  # 0: overflow count, 1: max neighbours, 2: out of grid
+
+    # ------------------------------------------------------------------ kernels
+    @ti.func
+    def cell_of(self, xi):
+        c = ti.Vector([0, 0, 0])
+        for d in ti.static(range(3)):
+            c[d] = ti.min(ti.max(int(ti.floor((xi[d] - self.lo[d]) / self.support)), 0), self.dims[d] - 1)
+        return c
+
+    @ti.func
+    def cell_id(self, c):
+        return (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]
+
+    @ti.kernel
+    def _count(self, n: ti.i32):
+        for c in range(self.n_cells):
+            self.cell_count[c] = 0
+        self.stats[2] = 0
+        for i in range(n):
+            xi = self.ps.x[i]
+            out = 0
+            for d in ti.static(range(3)):
+                s = (xi[d] - self.lo[d]) / self.support
+                if s < 0 or s >= self.dims[d] or s != s:
+                    out = 1
+            if out:
+                ti.atomic_add(self.stats[2], 1)
+            k = self.cell_id(self.cell_of(xi))
+            self.key[i] = k
+            ti.atomic_add(self.cell_count[k], 1)
+
+    @ti.kernel
+    def _scan_scatter(self, n: ti.i32):
+        ti.loop_config(serialize=True)
+        for c in range(self.n_cells):
+            if c == 0:
+                self.cell_start[0] = 0
+            self.cell_start[c + 1] = self.cell_start[c] + self.cell_count[c]
+        for c in range(self.n_cells):
+            self.cell_count[c] = 0
+        ti.loop_config(serialize=True)
+        for i in range(n):
+            k = self.key[i]
+            self.new_index[i] = self.cell_start[k] + self.cell_count[k]
+            self.cell_count[k] += 1
+
+    @ti.kernel
+    def _fill(self, n: ti.i32):
+        self.stats[0] = 0
+        self.stats[1] = 0
+        r2max = self.support * self.support
+        for i in range(n):
+            xi = self.ps.x[i]
+            c = self.cell_of(xi)
+            cnt = 0
+            for dx in ti.static(range(-1, 2)):
+                for dy in ti.static(range(-1, 2)):
+                    cx = c[0] + dx
+                    cy = c[1] + dy
+                    if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
+                        z0 = ti.max(c[2] - 1, 0)
+                        z1 = ti.min(c[2] + 1, self.dims[2] - 1)
+                        base = (cx * self.dims[1] + cy) * self.dims[2]
+                        for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
+                            if j != i:
+                                xij = xi - self.ps.x[j]
+                                if xij.dot(xij) < r2max:
+                                    if cnt < self.max_neighbors:
+                                        self.nbr[i, cnt] = j
+                                    cnt += 1
+            if cnt > self.max_neighbors:
+                ti.atomic_add(self.stats[0], 1)
+            ti.atomic_max(self.stats[1], cnt)
+            self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
+
+    @ti.func
+    def column_range(self, c, dx: ti.template(), dy: ti.template()):
+        """Index range [start, end) of the particles in the cells (c+dx, c+dy, c_z-1 .. c_z+1)."""
+        cx = c[0] + dx
+        cy = c[1] + dy
+        rng = ti.Vector([0, 0])
+        if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
+            z0 = ti.max(c[2] - 1, 0)
+            z1 = ti.min(c[2] + 1, self.dims[2] - 1)
+            base = (cx * self.dims[1] + cy) * self.dims[2]
+            rng = ti.Vector([self.cell_start[base + z0], self.cell_start[base + z1 + 1]])
+        return rng
+
+    @ti.func
+    def for_each_neighbor(self, i, task: ti.template(), ret: ti.template()):
+        """Call ``task(i, j, ret)`` for every neighbour j of particle i (r_ij < 2h, j != i)."""
+        for k in range(self.ps.nbr_count[i]):
+            task(i, self.nbr[i, k], ret)
+
+    @ti.func
+    def for_each_point_neighbor(self, xq, task: ti.template(), ret: ti.template()):
+        """Call ``task(j, x_qj, r_qj, ret)`` for every particle j within 2h of the point xq."""
+        c = self.cell_of(xq)
+        r2max = self.support * self.support
+        for dx in ti.static(range(-1, 2)):
+            for dy in ti.static(range(-1, 2)):
+                cx = c[0] + dx
+                cy = c[1] + dy
+                if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
+                    z0 = ti.max(c[2] - 1, 0)
+                    z1 = ti.min(c[2] + 1, self.dims[2] - 1)
+                    base = (cx * self.dims[1] + cy) * self.dims[2]
+                    for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
+                        xqj = xq - self.ps.x[j]
+                        r2 = xqj.dot(xqj)
+                        if r2 < r2max:
+                            task(j, xqj, ti.sqrt(r2), ret)
+
+    # ------------------------------------------------------------------ driver
+    def update(self, reorder: bool = True):
+        """Sort particles by cell (permuting the ParticleSet) and rebuild the neighbour lists."""
+        n = self.ps.n
+        self._count(n)
+        self._scan_scatter(n)
+        if reorder:
+            self.ps.permute(self.new_index)
+        else:
+            raise NotImplementedError("the neighbour list requires particles sorted by cell")
+        self._fill(n)
+        st = self.stats.to_numpy()
+        self.n_out_of_grid = int(st[2])
+        self.max_count = int(st[1])
+        if st[0] > 0:
+            raise NeighborOverflow(
+                f"{st[0]} particles have more than max_neighbors={self.max_neighbors} neighbours "
+                f"(max {st[1]}); the particles are clustering (raise max_neighbors or check the time step)")
+
+    def neighbor_lists(self):
+        """Host copy of the lists (tests): list of arrays of neighbour indices."""
+        cnt = self.ps.nbr_count.to_numpy()[: self.ps.n]
+        nb = self.nbr.to_numpy()[: self.ps.n]
+        return [nb[i, : cnt[i]] for i in range(self.ps.n)]
+
+
+def default_max_neighbors(h_over_d0: float) -> int:
+    from .kernels import lattice_neighbor_count
+    return int(math.ceil(2.0 * lattice_neighbor_count(h_over_d0)))
+

@@ -1,0 +1,3 @@
+from .particle_set import ParticleSet
+
+__all__ = ["ParticleSet"]

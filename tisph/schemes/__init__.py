@@ -1,0 +1,4 @@
+from .config import ISPHConfig
+from .isph import ISPHScheme
+
+__all__ = ["ISPHConfig", "ISPHScheme"]

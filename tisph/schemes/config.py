@@ -1,0 +1,68 @@
+"""Numerical parameters of the stabilized ISPH step (the physics switches a case may set)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..kernels import lattice_neighbor_count
+
+
+@dataclass
+class ISPHConfig:
+    d0: float
+    dt: float
+    rho0: float = 1000.0
+    nu: float = 1.0e-6
+    g: float = 9.81                  # gravity magnitude (m/s^2), acting along -z
+    h_factor: float = 1.2            # h = h_factor * d0 (DESIGN numerics default)
+    alpha: float = 0.01              # relaxation of the density-invariance term (2.47)
+    epsilon: float = 0.0             # SGFGP level-0 safety term eps * A_ij on the diagonal (see README)
+    sgfgp_level: int = 0             # 0: p_J = p_i (+ marker offset); 1 and 2 arrive with the wall issue
+    wall_velocity: str = "slip"      # slip (3.10) | no_slip (3.11)
+    n_fs: int | None = None          # free-surface threshold (neighbours incl. self); None: 48/57 of lattice
+    surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
+    les: bool = False                # Smagorinsky LES (2.39)-(2.42); arrives with the dam-break issue
+    cs: float = 0.2
+    max_neighbors: int | None = None
+    courant_max: float = 1.0         # stop the run beyond this Courant number |v|max dt / h
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def gravity(self) -> tuple:
+        return (0.0, 0.0, -float(self.g))
+
+    @property
+    def h(self) -> float:
+        return self.h_factor * self.d0
+
+    @property
+    def support(self) -> float:
+        return 2.0 * self.h
+
+    def n_fs_value(self) -> int:
+        if self.n_fs is not None:
+            return int(self.n_fs)
+        return int(round(48.0 / 57.0 * lattice_neighbor_count(self.h_factor)))
+
+    def validate(self):
+        errs = []
+        if not self.d0 > 0:
+            errs.append(f"d0 must be positive (got {self.d0})")
+        if not self.dt > 0:
+            errs.append(f"dt must be positive (got {self.dt})")
+        if not 1.0 <= self.h_factor <= 2.0:
+            errs.append(f"h_factor must lie in [1, 2] (got {self.h_factor})")
+        if not 0.0 <= self.alpha <= 1.0:
+            errs.append(f"alpha must lie in [0, 1] (got {self.alpha})")
+        if not self.epsilon >= 0.0:
+            errs.append(f"epsilon must be >= 0 (got {self.epsilon})")
+        if self.sgfgp_level != 0:
+            errs.append(f"sgfgp_level must be 0 (levels 1 and 2 are not implemented yet; got {self.sgfgp_level})")
+        if self.wall_velocity not in ("slip", "no_slip"):
+            errs.append(f"wall_velocity must be slip or no_slip (got {self.wall_velocity!r})")
+        if not 0.0 <= self.surface_offset <= 1.0:
+            errs.append(f"surface_offset must lie in [0, 1] d0 (got {self.surface_offset})")
+        if self.les:
+            errs.append("les=True is not implemented yet (it arrives with the dam-break issue)")
+        if self.rho0 <= 0 or self.nu < 0:
+            errs.append("rho0 must be positive and nu non-negative")
+        return errs

@@ -1,0 +1,448 @@
+"""One stabilized ISPH step (projection, predictor-corrector) with SGFGP level-0 walls.
+
+Order of a step (METHOD.md steps 1-9; thesis equation numbers in brackets):
+
+1. neighbours: counting sort by cell + neighbour lists (:class:`tisph.neighbors.NeighborGrid`);
+2. wall velocity (SGFGP): Shepard interpolation of fluid velocity at the marker X_J = x_j - d_j n_j (3.9),
+   mapped to the wall particle as slip (3.10) or no-slip (3.11), relative to the wall's own velocity;
+   the same sum marks the wall particle *wet* when its marker lies inside the fluid;
+3. numerical density <rho>_i = sum_j m_j W_ij over all kinds (2.46) and the neighbour-count free surface
+   (3.1.1): a fluid particle with fewer than ``n_fs`` neighbours (self included; fluid and wet wall
+   particles) is a Dirichlet row. Dry wall particles (above the water line) do not count: counting them,
+   as a literal reading of 3.1.1 does, makes the top fluid particles next to a wall interior rows, and
+   the level-0 closure then extrapolates hydrostatic pressure into the dry wall (measured: twice the
+   correct pressure in the corner particles and 0.5 % error in the whole column at d0 = 0.02). A wall
+   particle is wet when the kernel weight sum_k V_k W at its marker over fluid plus solid particles is at
+   least 0.75 (the air fraction is below 1/4): submerged markers see 1.0 on flat walls, edges and
+   corners alike; a marker level with the top fluid layer sees 0.90, the first dry row 0.60;
+4. predictor v* = v^n + dt (nu lap(v) + g) with Morris' Laplacian (2.35) over fluid and wall neighbours;
+5. PPE (2.47) lap(p)_i = rho0/dt div(v*)_i + alpha (rho0 - <rho^n>_i)/dt^2, Laplacian (3.15), assembled
+   into CSR (count, scan, fill) with rows multiplied by -1 so that the level-0 matrix is symmetric positive
+   definite, and solved by PETSc (:class:`tisph.ppe.PressureSolver`);
+6. wall pressure mapping p_j = <p_J> + d_j rho0 f.n_j (3.13);
+7. corrector v^{n+1} = v* - dt/rho0 grad(p) with the symmetric gradient (2.33) over fluid and wall
+   neighbours; positions x^{n+1} = x^n + dt v^{n+1} (2.28)-(2.29).
+
+Which terms carry the wall (the consistency check of METHOD.md step 7)
+-----------------------------------------------------------------------
+The wall enters the PPE **only** through the Neumann term; div(v*) sums over fluid neighbours only.
+For a wall neighbour j of fluid particle i the level-0 closure keeps the offset of the marker from i
+(METHOD.md step 7, "carrying the marker's offset as a known term"):
+
+    p_J = p_i + rho0 f_J . (X_J - x_i),   p_j = p_J + d_j rho0 f_J . n_j   =>   p_j = p_i + rho0 f_J . (x_j - x_i)
+
+with f_J = g - a_wall (the viscous part nu lap(v)_J is neglected at the wall: it is O(nu U / d0^2) against
+g, 1e-4 of g at the dam-break scales). So the pair A_ij (p_i - p_j) is fully known and moves to the
+right-hand side; the matrix keeps only fluid-fluid couplings and stays symmetric. A resting column is then
+an exact discrete solution (the Laplacian of a linear field vanishes on the lattice), which
+``tests/unit/test_ppe.py`` checks row by row. The optional safety term epsilon A_ij per wall neighbour
+on the diagonal (the thesis' epsilon) is a leak toward p = 0 (README has the measured sweep).
+
+Free-surface Dirichlet value
+----------------------------
+Setting p = 0 at surface-particle *centres* puts the free surface d0/2 too low and costs rho0 g d0/2 everywhere
+below. We impose instead the value that the momentum equation gives a distance delta = surface_offset*d0
+inside the surface: p_s = rho0 delta max(0, -(g - a_i).n_i), n_i the outward unit normal from the kernel
+colour gradient over fluid and wet wall neighbours (dry walls left out, so that a
+corner particle sees the same half-space of air as one in the middle), a_i the particle's last acceleration (zero in hydrostatics, about g in free fall, so
+splashes get p_s ~ 0). The value is capped at 4 rho0 |g| delta and set to 0 where the normal is undefined.
+``surface_offset=0`` restores the classic p = 0.
+"""
+
+import math
+import time
+
+import numpy as np
+import taichi as ti
+
+from .. import backend
+from ..kernels import cubic_dwdr, cubic_w
+from ..kinds import FLUID, WALL
+from .config import ISPHConfig
+
+MAX_BODIES = 16
+
+
+class StepFailure(RuntimeError):
+    """A step that cannot continue (solver divergence, NaN, Courant beyond the limit)."""
+
+
+@ti.data_oriented
+class ISPHScheme:
+    PHASES = ("neighbors", "predictor", "assemble", "solve", "corrector")
+
+    def __init__(self, ps, grid, cfg: ISPHConfig, solver):
+        self.ps, self.grid, self.cfg, self.solver = ps, grid, cfg, solver
+        f = backend.float_type()
+        cap = ps.capacity
+        self.vs = ti.Vector.field(3, dtype=f, shape=cap)      # v*
+        self.div = ti.field(dtype=f, shape=cap)                # div(v*) over fluid neighbours
+        self.wet = ti.field(dtype=ti.i32, shape=cap)           # WALL: marker inside the fluid
+        self.body_v = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)
+        self.body_a = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)
+        self.stats = ti.field(dtype=f, shape=4)                # 0 max speed, 1 nan count, 2 n surface
+        self.n_rows_f = ti.field(dtype=ti.i32, shape=())
+        # constants frozen into the kernels
+        self.h = cfg.h
+        self.rho0 = cfg.rho0
+        self.dt_ = cfg.dt
+        self.g = ti.Vector(list(cfg.gravity), dt=f)
+        self.gnorm = float(cfg.g)
+        self.eta2 = 1.0e-4 * cfg.h ** 2
+        self.n_fs = cfg.n_fs_value()
+        self.delta = cfg.surface_offset * cfg.d0
+        self.noslip = 1 if cfg.wall_velocity == "no_slip" else 0
+        # CSR buffers (host arrays the kernels fill in place; grown on demand)
+        self._alloc_csr(max(1, ps.capacity), max(1, ps.capacity) * 60)
+        self.t = 0.0
+        self.step_count = 0
+        self.timers = {k: 0.0 for k in self.PHASES}
+        self.ksp_iterations = []
+        self.max_courant = 0.0
+        self.last_max_speed = 0.0
+
+    # ------------------------------------------------------------------ buffers
+    def _alloc_csr(self, nrows, nnz):
+        self.indptr = np.zeros(nrows + 1, dtype=np.int32)
+        self.indices = np.zeros(nnz, dtype=np.int32)
+        self.data = np.zeros(nnz, dtype=np.float64)
+        self.b = np.zeros(nrows, dtype=np.float64)
+        self.x0 = np.zeros(nrows, dtype=np.float64)
+
+    # ------------------------------------------------------------------ step 2: density, free surface
+    @ti.kernel
+    def density_and_surface(self, n: ti.i32):
+        h = self.h
+        for i in range(n):
+            rho = self.ps.m[i] * cubic_w(0.0, h)
+            c = ti.Vector([0.0, 0.0, 0.0])
+            count = 1
+            for k in range(self.ps.nbr_count[i]):
+                j = self.grid.nbr[i, k]
+                xij = self.ps.x[i] - self.ps.x[j]
+                r = xij.norm()
+                rho += self.ps.m[j] * cubic_w(r, h)
+                if self.ps.kind[j] != WALL or self.wet[j] == 1:
+                    count += 1
+                    if r > 1e-12 * h:
+                        c += self.ps.m[j] / self.rho0 * cubic_dwdr(r, h) * xij / r
+            self.ps.rho[i] = rho
+            if self.ps.kind[i] == FLUID:
+                surf = 0
+                if count < self.n_fs:
+                    surf = 1
+                self.ps.surface[i] = surf
+                if surf == 1:
+                    ps_val = 0.0
+                    cn = c.norm()
+                    if ti.static(self.delta > 0) and cn * h > 0.05:
+                        nout = -c / cn
+                        fn = -(self.g - self.ps.a[i]).dot(nout)
+                        ps_val = self.rho0 * self.delta * ti.min(ti.max(fn, 0.0), 4.0 * self.gnorm)
+                    self.ps.p[i] = ps_val
+            else:
+                self.ps.surface[i] = 0
+
+    # ------------------------------------------------------------------ step 3: SGFGP wall velocity
+    @ti.func
+    def marker(self, j):
+        return self.ps.x[j] - self.ps.d[j] * self.ps.nw[j]          # (3.9)
+
+    @ti.func
+    def body_velocity(self, j):
+        vb = ti.Vector([0.0, 0.0, 0.0])
+        if self.ps.body[j] >= 0:
+            vb = self.body_v[self.ps.body[j]]
+        return vb
+
+    @ti.func
+    def body_acceleration(self, j):
+        ab = ti.Vector([0.0, 0.0, 0.0])
+        if self.ps.body[j] >= 0:
+            ab = self.body_a[self.ps.body[j]]
+        return ab
+
+    @ti.kernel
+    def wall_velocity(self, n: ti.i32):
+        h = self.h
+        sup = 2.0 * h
+        for j in range(n):
+            if self.ps.kind[j] == WALL:
+                XJ = self.marker(j)
+                c = self.grid.cell_of(XJ)
+                sw = 0.0
+                ss = 0.0
+                sv = ti.Vector([0.0, 0.0, 0.0])
+                for dx in ti.static(range(-1, 2)):
+                    for dy in ti.static(range(-1, 2)):
+                        rng = self.grid.column_range(c, dx, dy)
+                        for k in range(rng[0], rng[1]):
+                            r = (XJ - self.ps.x[k]).norm()
+                            if r < sup:
+                                w = self.ps.m[k] / self.rho0 * cubic_w(r, h)
+                                if self.ps.kind[k] == FLUID:
+                                    sw += w
+                                    sv += w * self.ps.v[k]
+                                else:
+                                    ss += w
+                # wet: the marker's support is filled by fluid and solid, not by air
+                self.wet[j] = 1 if (sw + ss >= 0.75 and sw > 0.0) else 0
+                vb = self.body_velocity(j)
+                vJ = vb
+                if sw > 0:
+                    vJ = sv / sw                                      # Shepard (3.2)-(3.3)
+                nn = self.ps.nw[j]
+                rel = vJ - vb
+                tang = rel - rel.dot(nn) * nn
+                if ti.static(self.noslip == 1):
+                    self.ps.v[j] = vb - tang                          # (3.11)
+                else:
+                    self.ps.v[j] = vb + tang                          # (3.10)
+
+    # ------------------------------------------------------------------ step 4: predictor
+    @ti.kernel
+    def predictor(self, n: ti.i32):
+        h = self.h
+        dt = self.dt_
+        nu = self.cfg.nu
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                lap = ti.Vector([0.0, 0.0, 0.0])
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    xij = self.ps.x[i] - self.ps.x[j]
+                    r = xij.norm()
+                    # Morris (2.35) with rho_i = rho_j = rho0 and nu_i = nu_j = nu
+                    F = r * cubic_dwdr(r, h) / (r * r + self.eta2)
+                    lap += self.ps.m[j] * (2.0 * nu / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
+                self.vs[i] = self.ps.v[i] + dt * (lap + self.g)       # (2.26)
+            else:
+                self.vs[i] = self.ps.v[i]
+        for i in range(n):
+            dv = 0.0
+            if self.ps.kind[i] == FLUID:
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    if self.ps.kind[j] == FLUID:
+                        xij = self.ps.x[i] - self.ps.x[j]
+                        r = xij.norm()
+                        gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
+                        dv += self.ps.m[j] * (self.vs[j] - self.vs[i]).dot(gradW)   # (2.34)
+            self.div[i] = dv / self.rho0
+
+    # ------------------------------------------------------------------ step 5: PPE assembly
+    @ti.kernel
+    def number_rows(self, n: ti.i32) -> ti.i32:
+        cnt = 0
+        ti.loop_config(serialize=True)
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                self.ps.row[i] = cnt
+                cnt += 1
+            else:
+                self.ps.row[i] = -1
+        return cnt
+
+    @ti.kernel
+    def count_nnz(self, n: ti.i32, indptr: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                nnz = 1
+                if self.ps.surface[i] == 0:
+                    for k in range(self.ps.nbr_count[i]):
+                        j = self.grid.nbr[i, k]
+                        if self.ps.kind[j] == FLUID and self.ps.surface[j] == 0:
+                            nnz += 1
+                indptr[self.ps.row[i] + 1] = nnz
+
+    @ti.kernel
+    def fill(self, n: ti.i32, eps: ti.f64,
+             indptr: ti.types.ndarray(dtype=ti.i32, ndim=1),
+             indices: ti.types.ndarray(dtype=ti.i32, ndim=1),
+             data: ti.types.ndarray(dtype=ti.f64, ndim=1),
+             b: ti.types.ndarray(dtype=ti.f64, ndim=1),
+             x0: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        h = self.h
+        dt = self.dt_
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                r_i = self.ps.row[i]
+                pos = indptr[r_i]
+                if self.ps.surface[i] == 1:
+                    indices[pos] = r_i
+                    data[pos] = 1.0
+                    b[r_i] = self.ps.p[i]
+                else:
+                    diag = 0.0
+                    # -(2.47): rows are multiplied by -1
+                    rhs = -(self.rho0 / dt * self.div[i]
+                            + self.cfg.alpha * (self.rho0 - self.ps.rho[i]) / (dt * dt))
+                    pos_diag = -1
+                    for k in range(self.ps.nbr_count[i]):
+                        j = self.grid.nbr[i, k]
+                        kj = self.ps.kind[j]
+                        xij = self.ps.x[i] - self.ps.x[j]
+                        r = xij.norm()
+                        # B_ij = -A_ij > 0 (3.15) with rho_i = rho_j = rho0
+                        B = -self.ps.m[j] * (2.0 / self.rho0) * r * cubic_dwdr(r, h) / (r * r + self.eta2)
+                        if kj == FLUID:
+                            diag += B
+                            if self.ps.surface[j] == 1:
+                                rhs += B * self.ps.p[j]              # Dirichlet neighbour
+                            else:
+                                if pos_diag < 0 and j > i:
+                                    pos_diag = pos
+                                    indices[pos] = r_i
+                                    pos += 1
+                                indices[pos] = self.ps.row[j]
+                                data[pos] = -B
+                                pos += 1
+                        elif kj == WALL:
+                            # SGFGP level 0 with the marker offset: p_j = p_i + rho0 f.(x_j - x_i) (3.12)-(3.17)
+                            fJ = self.g - self.body_acceleration(j)
+                            rhs += B * self.rho0 * fJ.dot(-xij)
+                            diag += eps * B
+                    if pos_diag < 0:
+                        pos_diag = pos
+                        indices[pos] = r_i
+                    data[pos_diag] = diag
+                    b[r_i] = rhs
+                x0[r_i] = self.ps.p[i]
+
+    @ti.kernel
+    def scatter_solution(self, n: ti.i32, x: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                self.ps.p[i] = x[self.ps.row[i]]
+
+    def assemble(self):
+        """Build the CSR arrays of the (sign-flipped) PPE; returns (n_rows, nnz)."""
+        n = self.ps.n
+        nrows = self.number_rows(n)
+        if nrows + 1 > len(self.indptr):
+            self._alloc_csr(int(nrows * 1.3) + 1, len(self.indices))
+        self.indptr[: nrows + 1] = 0
+        self.count_nnz(n, self.indptr)
+        np.cumsum(self.indptr[: nrows + 1], out=self.indptr[: nrows + 1])
+        nnz = int(self.indptr[nrows])
+        if nnz > len(self.indices):
+            keep = self.indptr[: nrows + 1].copy()
+            self._alloc_csr(len(self.b), int(nnz * 1.3) + 1)
+            self.indptr[: nrows + 1] = keep
+        self.fill(n, float(self.cfg.epsilon), self.indptr, self.indices, self.data, self.b, self.x0)
+        return nrows, nnz
+
+    def csr(self, nrows=None):
+        """Views (indptr, indices, data, b, x0) of the last assembled system."""
+        if nrows is None:
+            nrows = self.number_rows(self.ps.n)
+        nnz = int(self.indptr[nrows])
+        return (self.indptr[: nrows + 1], self.indices[:nnz], self.data[:nnz], self.b[:nrows], self.x0[:nrows])
+
+    # ------------------------------------------------------------------ step 6: wall pressure
+    @ti.kernel
+    def wall_pressure(self, n: ti.i32):
+        h = self.h
+        sup = 2.0 * h
+        for j in range(n):
+            if self.ps.kind[j] == WALL:
+                XJ = self.marker(j)
+                fJ = self.g - self.body_acceleration(j)
+                c = self.grid.cell_of(XJ)
+                sw = 0.0
+                sp = 0.0
+                for dx in ti.static(range(-1, 2)):
+                    for dy in ti.static(range(-1, 2)):
+                        rng = self.grid.column_range(c, dx, dy)
+                        for k in range(rng[0], rng[1]):
+                            if self.ps.kind[k] == FLUID:
+                                r = (XJ - self.ps.x[k]).norm()
+                                if r < sup:
+                                    w = cubic_w(r, h)
+                                    sw += w
+                                    # each fluid pressure carried to x_j with the Neumann gradient (3.13)
+                                    sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k]))
+                pj = 0.0
+                if sw > 0:
+                    pj = sp / sw
+                self.ps.p[j] = pj
+
+    # ------------------------------------------------------------------ step 7: corrector
+    @ti.kernel
+    def corrector(self, n: ti.i32):
+        h = self.h
+        dt = self.dt_
+        self.stats[0] = 0.0
+        self.stats[1] = 0.0
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                grad = ti.Vector([0.0, 0.0, 0.0])
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    xij = self.ps.x[i] - self.ps.x[j]
+                    r = xij.norm()
+                    gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
+                    grad += self.ps.m[j] / self.rho0 * (self.ps.p[i] + self.ps.p[j]) * gradW   # (2.33)
+                vnew = self.vs[i] - dt / self.rho0 * grad                                     # (2.28)
+                self.ps.a[i] = (vnew - self.ps.v[i]) / dt
+                self.ps.v[i] = vnew
+                self.ps.x[i] += dt * vnew                                                     # (2.29)
+                s = vnew.norm()
+                if s != s:
+                    ti.atomic_add(self.stats[1], 1.0)
+                else:
+                    ti.atomic_max(self.stats[0], s)
+
+    # ------------------------------------------------------------------ driver
+    def _timed(self, phase, fn, *args):
+        t0 = time.perf_counter()
+        out = fn(*args)
+        ti.sync()
+        self.timers[phase] += time.perf_counter() - t0
+        return out
+
+    def prepare(self):
+        """Neighbours, density and wall pressure for the initial state (for probes at t = 0)."""
+        self.grid.update()
+        self.wall_velocity(self.ps.n)
+        self.density_and_surface(self.ps.n)
+
+    def step(self):
+        n = self.ps.n
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        self.grid.update()
+        ti.sync()
+        self.timers["neighbors"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        self.wall_velocity(n)
+        self.density_and_surface(n)
+        self.predictor(n)
+        ti.sync()
+        self.timers["predictor"] += time.perf_counter() - t0
+        nrows, nnz = self._timed("assemble", self.assemble)
+        t0 = time.perf_counter()
+        indptr, indices, data, b, x0 = self.csr(nrows)
+        res = self.solver.solve(indptr, indices, data, b, x0)
+        self.timers["solve"] += time.perf_counter() - t0
+        self.ksp_iterations.append(res.iterations)
+        if not res.converged:
+            raise StepFailure(f"PPE solver did not converge at step {self.step_count + 1} "
+                              f"(t = {self.t + cfg.dt:.6g} s): {res.reason_name} after {res.iterations} iterations")
+        t0 = time.perf_counter()
+        self.scatter_solution(n, x0)
+        self.wall_pressure(n)
+        self.corrector(n)
+        st = self.stats.to_numpy()
+        self.timers["corrector"] += time.perf_counter() - t0
+        self.t += cfg.dt
+        self.step_count += 1
+        self.last_max_speed = float(st[0])
+        courant = self.last_max_speed * cfg.dt / cfg.h
+        self.max_courant = max(self.max_courant, courant)
+        if st[1] > 0:
+            raise StepFailure(f"NaN velocity in {int(st[1])} particles at t = {self.t:.6g} s")
+        if courant > cfg.courant_max:
+            raise StepFailure(f"time step too large (Courant {courant:.3g} > {cfg.courant_max:g} at "
+                              f"t = {self.t:.6g} s, |v|max = {self.last_max_speed:.3g} m/s); reduce dt")
+        return res

@@ -1,0 +1,3 @@
+from .simulation import Simulation, RunResult
+
+__all__ = ["Simulation", "RunResult"]

@@ -1,0 +1,255 @@
+"""Simulation: owns the run policy around the ISPH model (Oceananigans-style).
+
+The model (:class:`tisph.schemes.ISPHScheme`) only steps. The simulation builds the scene, then loops and
+calls named callbacks on schedules: ``progress`` (stderr, about every 2 s of wall time), ``probes``
+(every ``probe_every`` s), ``snapshots`` (every ``output_every`` s; none when 0) and the stability guard
+(NaN, Courant limit, solver divergence: the model raises :class:`StepFailure`). Whatever happens,
+``finally`` writes summary.json (``status: failed`` with the reason on failure) and probes.csv.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import backend
+from ..case import params_to_dict
+from ..io import metadata
+from ..io.snapshots import SnapshotWriter
+from ..kernels import lattice_kernel_sum
+from ..kinds import FLUID, WALL
+from ..neighbors import NeighborGrid, NeighborOverflow, default_max_neighbors
+from ..particles import ParticleSet
+from ..schemes import ISPHConfig, ISPHScheme
+from ..schemes.isph import StepFailure
+from .probes import PressureProbes
+
+
+@dataclass
+class RunResult:
+    case: object
+    params: object
+    cols: dict                 # final particle arrays (host), live part
+    n: int
+    probe_t: np.ndarray
+    probe_values: dict         # name -> array
+    summary: dict
+    cfg: ISPHConfig
+    scheme: object = None
+    extra: dict = field(default_factory=dict)
+
+    def fluid_mask(self):
+        return self.cols["kind"][: self.n] == FLUID
+
+
+def isph_config_from(params) -> ISPHConfig:
+    names = ISPHConfig.__dataclass_fields__.keys()
+    kw = {k: getattr(params, k) for k in names if hasattr(params, k)}
+    if not kw.get("n_fs"):
+        kw["n_fs"] = None
+    if "probe_every" in kw:
+        kw.pop("probe_every")
+    return ISPHConfig(**kw)
+
+
+class Simulation:
+    def __init__(self, case, out_dir: str, quiet: bool = False, output_every: float | None = None,
+                 probe_every: float | None = None, threads: int | None = None, solver_defaults=None):
+        from ..ppe import PressureSolver
+        self.case = case
+        self.params = case.params
+        self.out_dir = out_dir
+        self.quiet = quiet
+        self.threads = threads
+        p = self.params
+        self.cfg = isph_config_from(p)
+        self.t_end = float(p.t_end)
+        self.output_every = float(output_every if output_every is not None else getattr(p, "output_every", 0.0))
+        self.probe_every = float(probe_every if probe_every is not None else getattr(p, "probe_every", 0.0))
+        if self.probe_every <= 0:
+            self.probe_every = self.cfg.dt
+        self.scene = case.build()
+        sc = self.scene
+        nf, nw = len(sc.fluid_x), len(sc.wall_x)
+        if nf == 0:
+            raise ValueError("the scene has no fluid particles")
+        self.ps = ParticleSet(nf + nw)
+        cfg = self.cfg
+        self.mass = cfg.rho0 * cfg.d0 ** 3 / lattice_kernel_sum(cfg.h_factor)
+        self.ps.add(sc.fluid_x, FLUID, self.mass)
+        if nw:
+            body = -1 if sc.wall_body is None else sc.wall_body
+            self.ps.add(sc.wall_x, WALL, self.mass, d=sc.wall_d, nw=sc.wall_n)
+            if sc.wall_body is not None:
+                b = self.ps.body.to_numpy()
+                b[nf:nf + nw] = body
+                self.ps.body.from_numpy(b)
+        margin = 2.0 * cfg.support
+        self.grid = NeighborGrid(self.ps, np.asarray(sc.box_lo) - margin, np.asarray(sc.box_hi) + margin,
+                                 cfg.support, cfg.max_neighbors or default_max_neighbors(cfg.h_factor))
+        defaults = dict(ksp_type="cg", pc_type="jacobi") if cfg.sgfgp_level == 0 else \
+            dict(ksp_type="bcgs", pc_type="ilu")
+        defaults.update(solver_defaults or {})
+        self.solver = PressureSolver(**defaults)
+        self.scheme = ISPHScheme(self.ps, self.grid, cfg, self.solver)
+        probes = case.probes()
+        self.probe_names = [pr.name for pr in probes]
+        self.pressure_probes = PressureProbes(self.ps, self.grid, cfg.h, [pr.point for pr in probes])
+        self.probe_t = []
+        self.probe_rows = []
+        self.snapshots = SnapshotWriter(os.path.join(out_dir, "snapshots")) if self.output_every > 0 else None
+
+    # ---------------------------------------------------------------- callbacks
+    def _sample_probes(self):
+        self.probe_t.append(self.scheme.t)
+        self.probe_rows.append(self.pressure_probes.sample())
+
+    def _snapshot(self):
+        self.snapshots.write(self.scheme.t, self.ps.to_numpy(), self.ps.n)
+
+    def _progress(self, t0, force=False):
+        if self.quiet:
+            return
+        now = time.perf_counter()
+        if not force and now - self._last_progress < 2.0:
+            return
+        self._last_progress = now
+        sch = self.scheme
+        el = now - t0
+        rate = sch.step_count / el if el > 0 else 0.0
+        its = sch.ksp_iterations[-1] if sch.ksp_iterations else 0
+        eta = (self.t_end - sch.t) / max(sch.t, 1e-30) * el if sch.t > 0 else float("nan")
+        print(f"[{self.case.name}] t = {sch.t:.4f}/{self.t_end:g} s  step {sch.step_count}  "
+              f"{rate:.1f} steps/s  KSP its {its}  |v|max {sch.last_max_speed:.3g} m/s  "
+              f"Courant {sch.last_max_speed * self.cfg.dt / self.cfg.h:.3f}  ETA {eta:.0f} s",
+              file=sys.stderr, flush=True)
+
+    # ---------------------------------------------------------------- main loop
+    def run(self) -> RunResult:
+        os.makedirs(self.out_dir, exist_ok=True)
+        cfg = self.cfg
+        sch = self.scheme
+        status, reason = "ok", None
+        t_start = time.perf_counter()
+        self._last_progress = t_start
+        n_steps = int(round(self.t_end / cfg.dt))
+        probe_stride = max(1, int(round(self.probe_every / cfg.dt)))
+        out_stride = max(1, int(round(self.output_every / cfg.dt))) if self.output_every > 0 else 0
+        other = 0.0
+        try:
+            sch.prepare()
+            sch.wall_pressure(self.ps.n)
+            self._sample_probes()
+            if out_stride:
+                self._snapshot()
+            for k in range(1, n_steps + 1):
+                sch.step()
+                t1 = time.perf_counter()
+                if k % probe_stride == 0 or k == n_steps:
+                    self._sample_probes()
+                if out_stride and (k % out_stride == 0 or k == n_steps):
+                    self._snapshot()
+                self._progress(t_start)
+                other += time.perf_counter() - t1
+        except (StepFailure, NeighborOverflow) as exc:
+            status, reason = "failed", str(exc)
+            if not self.quiet:
+                print(f"[{self.case.name}] stopped: {reason}", file=sys.stderr, flush=True)
+        finally:
+            wall = time.perf_counter() - t_start
+            result = self._finish(status, reason, wall, other)
+        return result
+
+    def _finish(self, status, reason, wall, other):
+        cfg = self.cfg
+        sch = self.scheme
+        self._progress(0.0, force=False)
+        cols = self.ps.to_numpy()
+        n = self.ps.n
+        its = np.array(sch.ksp_iterations or [0])
+        phases = dict(sch.timers)
+        phases["other"] = max(0.0, wall - sum(phases.values()))
+        fluid = cols["kind"][:n] == FLUID
+        n_lost = self._lost(cols, n, fluid)
+        summary = {
+            "case": self.case.name, "status": status,
+            "params": params_to_dict(self.params),
+            "n_fluid": int(fluid.sum()), "n_wall": int((cols["kind"][:n] == WALL).sum()),
+            "steps": int(sch.step_count), "t_end": float(sch.t), "dt": cfg.dt,
+            "max_courant": float(sch.max_courant),
+            "wall_time_s": float(wall), "time_per_phase_s": phases,
+            "ksp": {**self.solver.describe(), "iterations_mean": float(its.mean()),
+                    "iterations_max": int(its.max())},
+            "versions": metadata.versions(), "threads": self.threads or backend.default_threads(),
+            "petsc_options": metadata.petsc_options(), "run": metadata.run_context(),
+            "particle_steps_per_s": float(n * sch.step_count / wall) if wall > 0 else 0.0,
+            "fluid_particle_steps_per_s": float(fluid.sum() * sch.step_count / wall) if wall > 0 else 0.0,
+            "memory_bytes_per_particle": self._memory_per_particle(n),
+            "n_lost": int(n_lost),
+            "metrics": {},
+        }
+        if reason:
+            summary["reason"] = reason
+        probe_t = np.array(self.probe_t)
+        vals = np.array(self.probe_rows).reshape(len(self.probe_t), -1) if self.probe_rows else np.zeros((0, 0))
+        probe_values = {name: vals[:, i] for i, name in enumerate(self.probe_names)}
+        self._write_probes(probe_t, probe_values)
+        res = RunResult(self.case, self.params, {k: v[:n] for k, v in cols.items()}, n, probe_t, probe_values,
+                        summary, cfg, scheme=sch)
+        try:
+            metrics = self.case.metrics(res) if sch.step_count > 0 else {}
+            metrics.setdefault("n_lost", int(n_lost))
+            summary["metrics"] = metrics
+            plot_dir = os.path.join(self.out_dir, "plots")
+            if sch.step_count > 0:
+                os.makedirs(plot_dir, exist_ok=True)
+                summary["plots"] = [os.path.relpath(p, self.out_dir) for p in self.case.plots(res, plot_dir)]
+        finally:
+            with open(os.path.join(self.out_dir, "summary.json"), "w") as fh:
+                json.dump(_jsonable(summary), fh, indent=2)
+        return res
+
+    def _lost(self, cols, n, fluid):
+        x = cols["x"][:n][fluid]
+        bad = ~np.all(np.isfinite(x), axis=1)
+        region = self.scene.fluid_region
+        if region is not None:
+            bad |= ~region(np.nan_to_num(x, nan=1e30))
+        return int(bad.sum())
+
+    def _memory_per_particle(self, n):
+        ps_b = self.ps.nbytes_per_particle()
+        nbr_b = 4 * self.grid.max_neighbors
+        csr_b = (self.scheme.indices.nbytes + self.scheme.data.nbytes + self.scheme.indptr.nbytes
+                 + self.scheme.b.nbytes + self.scheme.x0.nbytes) / max(1, n)
+        sch_b = (3 + 1) * 8
+        return float(ps_b + nbr_b + csr_b + sch_b)
+
+    def _write_probes(self, t, values):
+        path = os.path.join(self.out_dir, "probes.csv")
+        names = list(values)
+        with open(path, "w") as fh:
+            fh.write(",".join(["t"] + names) + "\n")
+            for k in range(len(t)):
+                fh.write(",".join([f"{t[k]:.9g}"] + [f"{values[nm][k]:.9g}" for nm in names]) + "\n")
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, (np.floating,)):
+        o = float(o)
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, np.ndarray):
+        return _jsonable(o.tolist())
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
