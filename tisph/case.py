@@ -87,6 +87,7 @@ class ISPHParams:
     sgfgp_level: int = 0
     wall_velocity: str = "slip"
     surface_offset: float = 0.5
+    pressure_gradient: str = "symmetric"
     n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
     les: bool = False
     courant_max: float = 1.0
@@ -104,6 +105,7 @@ class ISPHParams:
             errs.append("output_every and probe_every must be >= 0")
         cfg = ISPHConfig(d0=self.d0, dt=self.dt, rho0=self.rho0, nu=self.nu, h_factor=self.h_factor,
                          alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
-                         wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les)
+                         wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les,
+                         pressure_gradient=self.pressure_gradient)
         errs += cfg.validate()
         return errs

@@ -73,3 +73,14 @@ def lattice_kernel_sum(h_over_d0: float) -> float:
 def lattice_neighbor_count(h_over_d0: float) -> int:
     """Neighbours of an interior lattice particle inside 2h, itself included (57 at h = 1.2 d0)."""
     return int(len(lattice_offsets(h_over_d0)))
+
+
+def lattice_gradient_moment(h_over_d0: float) -> float:
+    """lambda = -(1/3) sum_j W'(r_j) r_j d0^3 over a full lattice: sum_j V_j (x_j - x_i) (x) grad_i W_ij = lambda I.
+
+    The continuous value is 1; on the h = 1.2 d0 lattice it differs by a couple of per cent, which is
+    the uniform hydrostatic imbalance a plain (2.33) gradient leaves on a resting lattice.
+    """
+    pts = lattice_offsets(h_over_d0)
+    r = np.linalg.norm(pts, axis=1)
+    return float(-np.sum(cubic_dwdr_np(r, h_over_d0) * r) / 3.0)

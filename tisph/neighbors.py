@@ -4,8 +4,10 @@ Each step: (1) every particle gets the key of its cell (cell size = support 2h);
 (atomic integer adds, deterministic), (3) an exclusive prefix sum gives each cell's start, (4) a stable
 serial scatter gives each particle its new index, and the ParticleSet is permuted so that each cell's
 particles are contiguous and in the previous order (deterministic for any thread count); (5) the
-neighbour list is filled by scanning the 3 x 3 column-ranges of cells around each particle and keeping
-``r_ij < 2h``, self excluded.
+neighbour list of every FLUID particle is filled by scanning the 3 x 3 column-ranges of cells around it
+and keeping ``r_ij < 2h``, self excluded. Wall and wave-maker particles get no list (nothing sums over
+their neighbours); those inside some fluid support are flagged ``active`` so that the SGFGP marker work
+is done only for the wall band the fluid touches this step.
 
 Because particles are sorted by cell and the cell ranges are visited in increasing cell id, every
 particle's neighbour list is in increasing index order; the PPE assembly relies on this to emit sorted
@@ -21,6 +23,7 @@ import numpy as np
 import taichi as ti
 
 from . import backend
+from .kinds import FLUID
 
 
 class NeighborOverflow(RuntimeError):
@@ -49,6 +52,7 @@ class NeighborGrid:
         self.cell_count = ti.field(ti.i32, shape=self.n_cells)
         self.cell_start = ti.field(ti.i32, shape=self.n_cells + 1)
         self.nbr = ti.field(ti.i32, shape=(cap, self.max_neighbors))
+        self.active = ti.field(ti.i32, shape=cap)   # non-fluid particle inside some fluid support
         self.stats = ti.field(ti.i32, shape=3)  # 0: overflow count, 1: max neighbours, 2: out of grid
 
     # ------------------------------------------------------------------ kernels
@@ -97,11 +101,16 @@ class NeighborGrid:
             self.cell_count[k] += 1
 
     @ti.kernel
-    def _fill(self, n: ti.i32):
+    def _fill(self, n: ti.i32) -> ti.types.vector(3, ti.i32):
         self.stats[0] = 0
         self.stats[1] = 0
         r2max = self.support * self.support
         for i in range(n):
+            self.active[i] = 0
+        for i in range(n):
+            if self.ps.kind[i] != FLUID:
+                self.ps.nbr_count[i] = 0
+                continue
             xi = self.ps.x[i]
             c = self.cell_of(xi)
             cnt = 0
@@ -120,10 +129,13 @@ class NeighborGrid:
                                     if cnt < self.max_neighbors:
                                         self.nbr[i, cnt] = j
                                     cnt += 1
+                                    if self.ps.kind[j] != FLUID:
+                                        self.active[j] = 1
             if cnt > self.max_neighbors:
                 ti.atomic_add(self.stats[0], 1)
             ti.atomic_max(self.stats[1], cnt)
             self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
+        return ti.Vector([self.stats[0], self.stats[1], self.stats[2]])
 
     @ti.func
     def column_range(self, c, dx: ti.template(), dy: ti.template()):
@@ -173,8 +185,7 @@ class NeighborGrid:
             self.ps.permute(self.new_index)
         else:
             raise NotImplementedError("the neighbour list requires particles sorted by cell")
-        self._fill(n)
-        st = self.stats.to_numpy()
+        st = self._fill(n)
         self.n_out_of_grid = int(st[2])
         self.max_count = int(st[1])
         if st[0] > 0:

@@ -36,6 +36,9 @@ class ParticleSet:
             setattr(self, name, ti.field(dtype=f, shape=self.capacity))
         for name in self.INT_FIELDS:
             setattr(self, name, ti.field(dtype=ti.i32, shape=self.capacity))
+        self._vec_list = [getattr(self, nm) for nm in self.VEC_FIELDS]
+        self._scalar_list = [getattr(self, nm) for nm in self.SCALAR_FIELDS]
+        self._int_list = [getattr(self, nm) for nm in self.INT_FIELDS]
         self._tmp_vec = ti.Vector.field(3, dtype=f, shape=self.capacity)
         self._tmp_scalar = ti.field(dtype=f, shape=self.capacity)
         self._tmp_int = ti.field(dtype=ti.i32, shape=self.capacity)
@@ -91,33 +94,25 @@ class ParticleSet:
     # ----------------------------------------------------------------- reordering
     def permute(self, new_index):
         """Move particle i to position new_index[i] (a permutation of 0..n-1, a Taichi field)."""
-        for name in self.VEC_FIELDS:
-            self._permute_vec(getattr(self, name), new_index, self.n)
-        for name in self.SCALAR_FIELDS:
-            self._permute_scalar(getattr(self, name), new_index, self.n)
-        for name in self.INT_FIELDS:
-            self._permute_int(getattr(self, name), new_index, self.n)
+        self._permute_all(new_index, self.n)
 
     @ti.kernel
-    def _permute_vec(self, f: ti.template(), new_index: ti.template(), n: ti.i32):
-        for i in range(n):
-            self._tmp_vec[new_index[i]] = f[i]
-        for i in range(n):
-            f[i] = self._tmp_vec[i]
-
-    @ti.kernel
-    def _permute_scalar(self, f: ti.template(), new_index: ti.template(), n: ti.i32):
-        for i in range(n):
-            self._tmp_scalar[new_index[i]] = f[i]
-        for i in range(n):
-            f[i] = self._tmp_scalar[i]
-
-    @ti.kernel
-    def _permute_int(self, f: ti.template(), new_index: ti.template(), n: ti.i32):
-        for i in range(n):
-            self._tmp_int[new_index[i]] = f[i]
-        for i in range(n):
-            f[i] = self._tmp_int[i]
+    def _permute_all(self, new_index: ti.template(), n: ti.i32):
+        for f in ti.static(self._vec_list):
+            for i in range(n):
+                self._tmp_vec[new_index[i]] = f[i]
+            for i in range(n):
+                f[i] = self._tmp_vec[i]
+        for f in ti.static(self._scalar_list):
+            for i in range(n):
+                self._tmp_scalar[new_index[i]] = f[i]
+            for i in range(n):
+                f[i] = self._tmp_scalar[i]
+        for f in ti.static(self._int_list):
+            for i in range(n):
+                self._tmp_int[new_index[i]] = f[i]
+            for i in range(n):
+                f[i] = self._tmp_int[i]
 
     def nbytes_per_particle(self) -> float:
         per = 3 * 8 * (len(self.VEC_FIELDS) + 1) + 8 * (len(self.SCALAR_FIELDS) + 1) \

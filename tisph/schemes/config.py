@@ -20,6 +20,7 @@ class ISPHConfig:
     wall_velocity: str = "slip"      # slip (3.10) | no_slip (3.11)
     n_fs: int | None = None          # free-surface threshold (neighbours incl. self); None: 48/57 of lattice
     surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
+    pressure_gradient: str = "symmetric"  # symmetric (2.33) / lattice moment | corrected (renormalised)
     les: bool = False                # Smagorinsky LES (2.39)-(2.42); arrives with the dam-break issue
     cs: float = 0.2
     max_neighbors: int | None = None
@@ -61,6 +62,8 @@ class ISPHConfig:
             errs.append(f"wall_velocity must be slip or no_slip (got {self.wall_velocity!r})")
         if not 0.0 <= self.surface_offset <= 1.0:
             errs.append(f"surface_offset must lie in [0, 1] d0 (got {self.surface_offset})")
+        if self.pressure_gradient not in ("symmetric", "corrected"):
+            errs.append(f"pressure_gradient must be symmetric or corrected (got {self.pressure_gradient!r})")
         if self.les:
             errs.append("les=True is not implemented yet (it arrives with the dam-break issue)")
         if self.rho0 <= 0 or self.nu < 0:

@@ -56,7 +56,7 @@ import numpy as np
 import taichi as ti
 
 from .. import backend
-from ..kernels import cubic_dwdr, cubic_w
+from ..kernels import cubic_dwdr, cubic_w, lattice_gradient_moment
 from ..kinds import FLUID, WALL
 from .config import ISPHConfig
 
@@ -92,6 +92,8 @@ class ISPHScheme:
         self.n_fs = cfg.n_fs_value()
         self.delta = cfg.surface_offset * cfg.d0
         self.noslip = 1 if cfg.wall_velocity == "no_slip" else 0
+        self.lam = lattice_gradient_moment(cfg.h_factor)
+        self.corrected_gradient = cfg.pressure_gradient == "corrected"
         # CSR buffers (host arrays the kernels fill in place; grown on demand)
         self._alloc_csr(max(1, ps.capacity), max(1, ps.capacity) * 60)
         self.t = 0.0
@@ -114,6 +116,9 @@ class ISPHScheme:
     def density_and_surface(self, n: ti.i32):
         h = self.h
         for i in range(n):
+            if self.ps.kind[i] != FLUID:
+                self.ps.surface[i] = 0
+                continue
             rho = self.ps.m[i] * cubic_w(0.0, h)
             c = ti.Vector([0.0, 0.0, 0.0])
             count = 1
@@ -167,7 +172,10 @@ class ISPHScheme:
         h = self.h
         sup = 2.0 * h
         for j in range(n):
-            if self.ps.kind[j] == WALL:
+            if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
+                self.wet[j] = 0
+                self.ps.v[j] = self.body_velocity(j)
+            elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
                 c = self.grid.cell_of(XJ)
                 sw = 0.0
@@ -228,7 +236,7 @@ class ISPHScheme:
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
                         dv += self.ps.m[j] * (self.vs[j] - self.vs[i]).dot(gradW)   # (2.34)
-            self.div[i] = dv / self.rho0
+            self.div[i] = dv / (self.rho0 * self.lam)
 
     # ------------------------------------------------------------------ step 5: PPE assembly
     @ti.kernel
@@ -345,7 +353,9 @@ class ISPHScheme:
         h = self.h
         sup = 2.0 * h
         for j in range(n):
-            if self.ps.kind[j] == WALL:
+            if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
+                self.ps.p[j] = 0.0
+            elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
                 fJ = self.g - self.body_acceleration(j)
                 c = self.grid.cell_of(XJ)
@@ -369,29 +379,40 @@ class ISPHScheme:
 
     # ------------------------------------------------------------------ step 7: corrector
     @ti.kernel
-    def corrector(self, n: ti.i32):
+    def corrector(self, n: ti.i32) -> ti.types.vector(2, float):
         h = self.h
         dt = self.dt_
         self.stats[0] = 0.0
         self.stats[1] = 0.0
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                grad = ti.Vector([0.0, 0.0, 0.0])
+                gsym = ti.Vector([0.0, 0.0, 0.0])
+                gdif = ti.Vector([0.0, 0.0, 0.0])
+                M = ti.Matrix.zero(float, 3, 3)
                 for k in range(self.ps.nbr_count[i]):
                     j = self.grid.nbr[i, k]
                     xij = self.ps.x[i] - self.ps.x[j]
                     r = xij.norm()
                     gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
-                    grad += self.ps.m[j] / self.rho0 * (self.ps.p[i] + self.ps.p[j]) * gradW   # (2.33)
-                vnew = self.vs[i] - dt / self.rho0 * grad                                     # (2.28)
+                    V = self.ps.m[j] / self.rho0
+                    gsym += V * (self.ps.p[i] + self.ps.p[j]) * gradW          # (2.33), rho = rho0
+                    if ti.static(self.corrected_gradient):
+                        gdif += V * (self.ps.p[j] - self.ps.p[i]) * gradW
+                        M += V * (-xij).outer_product(gradW)
+                grad = gsym / self.lam
+                if ti.static(self.corrected_gradient):
+                    if ti.abs(M.determinant()) > 0.1:
+                        grad = M.inverse().transpose() @ gdif
+                vnew = self.vs[i] - dt / self.rho0 * grad                      # (2.28)
                 self.ps.a[i] = (vnew - self.ps.v[i]) / dt
                 self.ps.v[i] = vnew
-                self.ps.x[i] += dt * vnew                                                     # (2.29)
+                self.ps.x[i] += dt * vnew                                      # (2.29)
                 s = vnew.norm()
                 if s != s:
                     ti.atomic_add(self.stats[1], 1.0)
                 else:
                     ti.atomic_max(self.stats[0], s)
+        return ti.Vector([self.stats[0], self.stats[1]])
 
     # ------------------------------------------------------------------ driver
     def _timed(self, phase, fn, *args):
@@ -432,8 +453,7 @@ class ISPHScheme:
         t0 = time.perf_counter()
         self.scatter_solution(n, x0)
         self.wall_pressure(n)
-        self.corrector(n)
-        st = self.stats.to_numpy()
+        st = self.corrector(n)
         self.timers["corrector"] += time.perf_counter() - t0
         self.t += cfg.dt
         self.step_count += 1

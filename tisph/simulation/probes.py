@@ -1,7 +1,7 @@
 """Probes sampled into probes.csv.
 
 Pressure probe: normalised (Shepard) SPH interpolation at the probe point over fluid particles and wall
-particles with their SGFGP-mapped pressure (3.13). On a wall surface this is the wall pressure a sensor
+particles with their SGFGP-mapped pressure (3.13) (only walls inside some fluid support carry one). On a wall surface this is the wall pressure a sensor
 reads: fluid above and wall particles below carry the same Neumann-consistent field.
 """
 
@@ -37,7 +37,7 @@ class PressureProbes:
                     rng = self.grid.column_range(c, dx, dy)
                     for k in range(rng[0], rng[1]):
                         kk = self.ps.kind[k]
-                        if kk == FLUID or kk == WALL:
+                        if kk == FLUID or (kk == WALL and self.grid.active[k] == 1):
                             r = (xq - self.ps.x[k]).norm()
                             if r < 2.0 * h:
                                 w = cubic_w(r, h)
