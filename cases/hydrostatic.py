@@ -69,6 +69,7 @@ class Hydrostatic(Case):
         pb = run.probe_values["p_bottom"]
         last = t >= t[-1] - 0.1 - 1e-12
         p_probe = float(np.mean(pb[last]))
+        k1 = int(np.argmin(np.abs(t - p.dt)))
         c = run.cols
         fl = run.fluid_mask()
         x, pr = c["x"][fl], c["p"][fl]
@@ -80,6 +81,8 @@ class Hydrostatic(Case):
             "p_bottom_rel_error": abs(p_probe - pth_bottom) / pth_bottom,
             "p_bottom_probe_pa": p_probe,
             "p_bottom_theory_pa": pth_bottom,
+            # the first projection from rest: the PPE's own discretisation error, before the particles move
+            "p_bottom_rel_error_step1": abs(float(pb[k1]) - pth_bottom) / pth_bottom,
             "p_profile_rel_l2": l2,
             "max_speed": float(speed.max()),
         }

@@ -87,7 +87,7 @@ class ISPHParams:
     sgfgp_level: int = 0
     wall_velocity: str = "slip"
     surface_offset: float = 0.5
-    pressure_gradient: str = "symmetric"
+    pressure_gradient: str = "corrected"
     n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
     les: bool = False
     courant_max: float = 1.0

@@ -6,8 +6,10 @@ serial scatter gives each particle its new index, and the ParticleSet is permute
 particles are contiguous and in the previous order (deterministic for any thread count); (5) the
 neighbour list of every FLUID particle is filled by scanning the 3 x 3 column-ranges of cells around it
 and keeping ``r_ij < 2h``, self excluded. Wall and wave-maker particles get no list (nothing sums over
-their neighbours); those inside some fluid support are flagged ``active`` so that the SGFGP marker work
-is done only for the wall band the fluid touches this step.
+their neighbours); those inside some fluid support are flagged ``active``, and each active wall particle
+gets instead the list of all particles within 2h of its SGFGP marker X_J = x_j - d_j n_j, so that the
+marker work (wall velocity, wetness, wall pressure) is done once per step and only for the wall band the
+fluid touches.
 
 Because particles are sorted by cell and the cell ranges are visited in increasing cell id, every
 particle's neighbour list is in increasing index order; the PPE assembly relies on this to emit sorted
@@ -23,7 +25,7 @@ import numpy as np
 import taichi as ti
 
 from . import backend
-from .kinds import FLUID
+from .kinds import FLUID, WALL
 
 
 class NeighborOverflow(RuntimeError):
@@ -135,6 +137,26 @@ class NeighborGrid:
                 ti.atomic_add(self.stats[0], 1)
             ti.atomic_max(self.stats[1], cnt)
             self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
+        # SGFGP markers X_J = x_j - d_j n_j (3.9) of the active wall particles: list of every particle
+        # within 2h of the marker (fluid and solid), so the wall mapping needs no second grid search.
+        for i in range(n):
+            if self.ps.kind[i] == WALL and self.active[i] == 1:
+                xm = self.ps.x[i] - self.ps.d[i] * self.ps.nw[i]
+                c = self.cell_of(xm)
+                cnt = 0
+                for dx in ti.static(range(-1, 2)):
+                    for dy in ti.static(range(-1, 2)):
+                        rng = self.column_range(c, dx, dy)
+                        for j in range(rng[0], rng[1]):
+                            xmj = xm - self.ps.x[j]
+                            if xmj.dot(xmj) < r2max:
+                                if cnt < self.max_neighbors:
+                                    self.nbr[i, cnt] = j
+                                cnt += 1
+                if cnt > self.max_neighbors:
+                    ti.atomic_add(self.stats[0], 1)
+                ti.atomic_max(self.stats[1], cnt)
+                self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
         return ti.Vector([self.stats[0], self.stats[1], self.stats[2]])
 
     @ti.func

@@ -36,3 +36,27 @@ def test_hydrostatic_coarse(tmp_out):
                                                 "other"}
     assert os.path.exists(os.path.join(tmp_out, "probes.csv"))
     assert os.path.exists(os.path.join(tmp_out, "plots", "pressure_vs_depth.png"))
+
+
+def test_snapshots_open_and_match_particles(tmp_out):
+    import meshio
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.05, t_end=0.02, output_every=0.01)
+    res = sim.run()
+    assert res.summary["status"] == "ok"
+    snap = os.path.join(tmp_out, "snapshots")
+    pvd = open(os.path.join(snap, "particles.pvd")).read()
+    assert pvd.count("<DataSet") == 3          # t = 0, 0.01, 0.02
+    mesh = meshio.read(os.path.join(snap, "particles_00002.vtu"))
+    assert len(mesh.points) == res.n
+    assert {"velocity", "pressure", "kind", "surface", "pid"} <= set(mesh.point_data)
+
+
+def test_unconverged_solver_stops_the_run_with_petsc_reason(tmp_out):
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.05, t_end=0.01,
+                   solver_defaults=dict(ksp_type="cg", pc_type="none", max_it=1, rtol=1e-12))
+    res = sim.run()
+    with open(os.path.join(tmp_out, "summary.json")) as fh:
+        s = json.load(fh)
+    assert s["status"] == "failed"
+    assert "DIVERGED_MAX_IT" in s["reason"] and "step 1" in s["reason"]
+    assert res.summary["steps"] == 0

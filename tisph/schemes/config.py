@@ -20,7 +20,7 @@ class ISPHConfig:
     wall_velocity: str = "slip"      # slip (3.10) | no_slip (3.11)
     n_fs: int | None = None          # free-surface threshold (neighbours incl. self); None: 48/57 of lattice
     surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
-    pressure_gradient: str = "symmetric"  # symmetric (2.33) / lattice moment | corrected (renormalised)
+    pressure_gradient: str = "corrected"  # corrected (renormalised difference) | symmetric (2.33) / lattice moment
     les: bool = False                # Smagorinsky LES (2.39)-(2.42); arrives with the dam-break issue
     cs: float = 0.2
     max_neighbors: int | None = None

@@ -170,29 +170,24 @@ class ISPHScheme:
     @ti.kernel
     def wall_velocity(self, n: ti.i32):
         h = self.h
-        sup = 2.0 * h
         for j in range(n):
             if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
                 self.wet[j] = 0
                 self.ps.v[j] = self.body_velocity(j)
             elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
-                c = self.grid.cell_of(XJ)
                 sw = 0.0
                 ss = 0.0
                 sv = ti.Vector([0.0, 0.0, 0.0])
-                for dx in ti.static(range(-1, 2)):
-                    for dy in ti.static(range(-1, 2)):
-                        rng = self.grid.column_range(c, dx, dy)
-                        for k in range(rng[0], rng[1]):
-                            r = (XJ - self.ps.x[k]).norm()
-                            if r < sup:
-                                w = self.ps.m[k] / self.rho0 * cubic_w(r, h)
-                                if self.ps.kind[k] == FLUID:
-                                    sw += w
-                                    sv += w * self.ps.v[k]
-                                else:
-                                    ss += w
+                for q in range(self.ps.nbr_count[j]):          # marker list (all kinds within 2h)
+                    k = self.grid.nbr[j, q]
+                    r = (XJ - self.ps.x[k]).norm()
+                    w = self.ps.m[k] / self.rho0 * cubic_w(r, h)
+                    if self.ps.kind[k] == FLUID:
+                        sw += w
+                        sv += w * self.ps.v[k]
+                    else:
+                        ss += w
                 # wet: the marker's support is filled by fluid and solid, not by air
                 self.wet[j] = 1 if (sw + ss >= 0.75 and sw > 0.0) else 0
                 vb = self.body_velocity(j)
@@ -351,27 +346,21 @@ class ISPHScheme:
     @ti.kernel
     def wall_pressure(self, n: ti.i32):
         h = self.h
-        sup = 2.0 * h
         for j in range(n):
             if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
                 self.ps.p[j] = 0.0
             elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
                 fJ = self.g - self.body_acceleration(j)
-                c = self.grid.cell_of(XJ)
                 sw = 0.0
                 sp = 0.0
-                for dx in ti.static(range(-1, 2)):
-                    for dy in ti.static(range(-1, 2)):
-                        rng = self.grid.column_range(c, dx, dy)
-                        for k in range(rng[0], rng[1]):
-                            if self.ps.kind[k] == FLUID:
-                                r = (XJ - self.ps.x[k]).norm()
-                                if r < sup:
-                                    w = cubic_w(r, h)
-                                    sw += w
-                                    # each fluid pressure carried to x_j with the Neumann gradient (3.13)
-                                    sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k]))
+                for q in range(self.ps.nbr_count[j]):          # marker list
+                    k = self.grid.nbr[j, q]
+                    if self.ps.kind[k] == FLUID:
+                        w = cubic_w((XJ - self.ps.x[k]).norm(), h)
+                        sw += w
+                        # each fluid pressure carried to x_j with the Neumann gradient (3.13)
+                        sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k]))
                 pj = 0.0
                 if sw > 0:
                     pj = sp / sw
