@@ -34,7 +34,8 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 VPY="$VENV/bin/python"
-pipq() { "$VPY" -m pip install -q --disable-pip-version-check "$@"; }
+# pip's notes about absent local find-links folders are noise here; real errors still stop the script
+pipq() { "$VPY" -m pip install -q --disable-pip-version-check "$@" 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }; }
 
 have() { "$VPY" - "$@" <<'PYEOF' 2>/dev/null
 import sys, importlib.metadata as md
