@@ -67,7 +67,7 @@ class Hydrostatic(Case):
         pth_bottom = rho_g * p.H
         t = run.probe_t
         pb = run.probe_values["p_bottom"]
-        last = t >= t[-1] - 0.1 - 1e-12
+        last = (t >= t[-1] - 0.1 - 1e-12) & (t > 0)      # t = 0 is the state before any solve
         p_probe = float(np.mean(pb[last]))
         k1 = int(np.argmin(np.abs(t - p.dt)))
         c = run.cols

@@ -60,3 +60,15 @@ def test_unconverged_solver_stops_the_run_with_petsc_reason(tmp_out):
     assert s["status"] == "failed"
     assert "DIVERGED_MAX_IT" in s["reason"] and "step 1" in s["reason"]
     assert res.summary["steps"] == 0
+
+
+def test_sgfgp_levels_agree_on_a_small_tank(tmp_path):
+    l2 = {}
+    for level in (0, 1, 2):
+        sim = make_sim(Hydrostatic, str(tmp_path / f"l{level}"), d0=0.02, t_end=0.05, sgfgp_level=level)
+        res = sim.run()
+        assert res.summary["status"] == "ok", res.summary.get("reason")
+        assert res.summary["ppe"]["symmetric"] == (level == 0)
+        l2[level] = res.summary["metrics"]["p_profile_rel_l2"]
+    assert max(l2.values()) < 0.01
+    assert max(l2.values()) - min(l2.values()) < 0.02

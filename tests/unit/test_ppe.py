@@ -125,3 +125,24 @@ def test_nonconverged_solve_is_reported(resting_tank):
     r = s.solve(A.indptr, A.indices, A.data, b.copy(), x)
     assert not r.converged
     assert r.reason_name.startswith("DIVERGED")
+
+
+@pytest.mark.parametrize("level", [1, 2])
+def test_levels_1_2_are_non_symmetric_and_consistent(tmp_path, level):
+    sim = make_sim(Hydrostatic, str(tmp_path / f"l{level}"), d0=0.02, alpha=0.0, sgfgp_level=level)
+    assert sim.solver.ksp_type == "bcgs"                 # non-symmetric default
+    sch = sim.scheme
+    sch.prepare()
+    sch.predictor(sim.ps.n)
+    nrows, nnz = sch.assemble_coo()
+    A = sp.coo_matrix((sch.data[:nnz], (sch.coo_i[:nnz], sch.indices[:nnz])), shape=(nrows, nrows)).tocsr()
+    A.sum_duplicates()
+    asym = abs(A - A.T).max() / abs(A).max()
+    assert asym > 1e-3
+    # the wide stencil reaches beyond the particle's own support
+    cols = sim.ps.to_numpy()
+    p = sp.linalg.spsolve(A.tocsc(), sch.b[:nrows].copy())
+    z = cols["x"][: sim.ps.n][cols["kind"][: sim.ps.n] == 0][:, 2]
+    prm = sim.params
+    err = p - prm.rho0 * prm.g * (prm.H - z)
+    assert np.max(np.abs(err)) < 0.01 * prm.rho0 * prm.g * prm.H

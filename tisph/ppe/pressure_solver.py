@@ -71,7 +71,7 @@ class PressureSolver:
         return {"type": self.ksp_type, "pc_type": self.pc_type, "rtol": float(rtol), "atol": float(atol),
                 "max_it": int(max_it), "warm_start": self.warm_start}
 
-    def solve(self, indptr, indices, data, b, x) -> SolveResult:
+    def solve(self, indptr, indices, data, b, x, symmetric=False) -> SolveResult:
         """Solve A x = b in place of x (x holds the initial guess). Arrays are CSR of the local rows."""
         PETSc = self.PETSc
         n = len(b)
@@ -81,6 +81,26 @@ class PressureSolver:
         A = PETSc.Mat().createAIJWithArrays(size=(n, n), csr=(indptr, indices, data), comm=self.comm)
         A.assemble()
         self._keep = (indptr, indices, data)   # PETSc uses these arrays without copying
+        return self._solve(A, b, x, symmetric)
+
+    def solve_coo(self, I, J, V, b, x) -> SolveResult:
+        """Solve with a matrix given as COO triplets (duplicates are summed), the wide non-symmetric
+        stencils of SGFGP levels 1 and 2. PETSc's MatSetPreallocationCOO keeps this distributable."""
+        PETSc = self.PETSc
+        n = len(b)
+        A = PETSc.Mat().create(comm=self.comm)
+        A.setSizes(((n, n), (n, n)))
+        A.setType(PETSc.Mat.Type.AIJ)
+        A.setPreallocationCOO(np.ascontiguousarray(I, dtype=PETSc.IntType),
+                              np.ascontiguousarray(J, dtype=PETSc.IntType))
+        A.setValuesCOO(np.ascontiguousarray(V, dtype=PETSc.ScalarType), addv=PETSc.InsertMode.ADD_VALUES)
+        A.assemble()
+        self._keep = None
+        return self._solve(A, b, x, False)
+
+    def _solve(self, A, b, x, symmetric) -> SolveResult:
+        PETSc = self.PETSc
+        A.setOption(PETSc.Mat.Option.SYMMETRIC, bool(symmetric))
         bv = PETSc.Vec().createWithArray(b, comm=self.comm)
         xv = PETSc.Vec().createWithArray(x, comm=self.comm)
         self.ksp.setOperators(A)

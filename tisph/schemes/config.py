@@ -16,7 +16,7 @@ class ISPHConfig:
     h_factor: float = 1.2            # h = h_factor * d0 (DESIGN numerics default)
     alpha: float = 0.01              # relaxation of the density-invariance term (2.47)
     epsilon: float = 0.0             # SGFGP level-0 safety term eps * A_ij on the diagonal (see README)
-    sgfgp_level: int = 0             # 0: p_J = p_i (+ marker offset); 1 and 2 arrive with the wall issue
+    sgfgp_level: int = 0             # 0: p_J = p_i (+ marker offset), 1: shared-support mean, 2: Shepard
     wall_velocity: str = "slip"      # slip (3.10) | no_slip (3.11)
     n_fs: int | None = None          # free-surface threshold (neighbours incl. self); None: 48/57 of lattice
     surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
@@ -56,8 +56,8 @@ class ISPHConfig:
             errs.append(f"alpha must lie in [0, 1] (got {self.alpha})")
         if not self.epsilon >= 0.0:
             errs.append(f"epsilon must be >= 0 (got {self.epsilon})")
-        if self.sgfgp_level != 0:
-            errs.append(f"sgfgp_level must be 0 (levels 1 and 2 are not implemented yet; got {self.sgfgp_level})")
+        if self.sgfgp_level not in (0, 1, 2):
+            errs.append(f"sgfgp_level must be 0, 1 or 2 (got {self.sgfgp_level})")
         if self.wall_velocity not in ("slip", "no_slip"):
             errs.append(f"wall_velocity must be slip or no_slip (got {self.wall_velocity!r})")
         if not 0.0 <= self.surface_offset <= 1.0:

@@ -107,6 +107,7 @@ class ISPHScheme:
     def _alloc_csr(self, nrows, nnz):
         self.indptr = np.zeros(nrows + 1, dtype=np.int32)
         self.indices = np.zeros(nnz, dtype=np.int32)
+        self.coo_i = np.zeros(nnz if self.cfg.sgfgp_level > 0 else 0, dtype=np.int32)
         self.data = np.zeros(nnz, dtype=np.float64)
         self.b = np.zeros(nrows, dtype=np.float64)
         self.x0 = np.zeros(nrows, dtype=np.float64)
@@ -312,6 +313,129 @@ class ISPHScheme:
                     b[r_i] = rhs
                 x0[r_i] = self.ps.p[i]
 
+    # ------------------------------------------------------------------ step 5, levels 1 and 2 (COO)
+    @ti.func
+    def marker_weight(self, i, j, k, XJ):
+        """Weight of fluid particle k in p_J for the pair (i, j): level 2 Shepard kernel weight at the
+        marker, level 1 an indicator of the supports shared by the marker and particle i (3.14)."""
+        w = 0.0
+        if ti.static(self.cfg.sgfgp_level == 2):
+            w = self.ps.m[k] / self.rho0 * cubic_w((XJ - self.ps.x[k]).norm(), self.h)
+        else:
+            if (XJ - self.ps.x[k]).norm() < 2.0 * self.h and (self.ps.x[i] - self.ps.x[k]).norm() < 2.0 * self.h:
+                w = 1.0
+        return w
+
+    @ti.kernel
+    def count_coo(self, n: ti.i32, cnt: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                c = 1
+                if self.ps.surface[i] == 0:
+                    for q in range(self.ps.nbr_count[i]):
+                        j = self.grid.nbr[i, q]
+                        if self.ps.kind[j] == FLUID and self.ps.surface[j] == 0:
+                            c += 1
+                        elif self.ps.kind[j] == WALL:
+                            c += 1 + self.ps.nbr_count[j]
+                cnt[self.ps.row[i] + 1] = c
+
+    @ti.kernel
+    def fill_coo(self, n: ti.i32, eps: ti.f64,
+                 off: ti.types.ndarray(dtype=ti.i32, ndim=1),
+                 I: ti.types.ndarray(dtype=ti.i32, ndim=1),
+                 J: ti.types.ndarray(dtype=ti.i32, ndim=1),
+                 V: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                 b: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                 x0: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        h = self.h
+        dt = self.dt_
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                r_i = self.ps.row[i]
+                pos = off[r_i]
+                end = off[r_i + 1]
+                if self.ps.surface[i] == 1:
+                    I[pos] = r_i
+                    J[pos] = r_i
+                    V[pos] = 1.0
+                    pos += 1
+                    b[r_i] = self.ps.p[i]
+                else:
+                    diag = 0.0
+                    rhs = -(self.rho0 / dt * self.div[i]
+                            + self.cfg.alpha * (self.rho0 - self.ps.rho[i]) / (dt * dt))
+                    for q in range(self.ps.nbr_count[i]):
+                        j = self.grid.nbr[i, q]
+                        kj = self.ps.kind[j]
+                        xij = self.ps.x[i] - self.ps.x[j]
+                        r = xij.norm()
+                        B = -self.ps.m[j] * (2.0 / self.rho0) * r * cubic_dwdr(r, h) / (r * r + self.eta2)
+                        if kj == FLUID:
+                            diag += B
+                            if self.ps.surface[j] == 1:
+                                rhs += B * self.ps.p[j]
+                            else:
+                                I[pos] = r_i
+                                J[pos] = self.ps.row[j]
+                                V[pos] = -B
+                                pos += 1
+                        elif kj == WALL and B > 0.0:
+                            # p_j = sum_k w_k (p_k + rho0 f.(x_j - x_k)) / sum_k w_k   (3.13)-(3.14)
+                            fJ = self.g - self.body_acceleration(j)
+                            XJ = self.marker(j)
+                            sw = 0.0
+                            for qq in range(self.ps.nbr_count[j]):
+                                k = self.grid.nbr[j, qq]
+                                if self.ps.kind[k] == FLUID:
+                                    sw += self.marker_weight(i, j, k, XJ)
+                            diag += B + eps * B
+                            if sw > 0.0:
+                                for qq in range(self.ps.nbr_count[j]):
+                                    k = self.grid.nbr[j, qq]
+                                    if self.ps.kind[k] == FLUID:
+                                        w = self.marker_weight(i, j, k, XJ) / sw
+                                        if w > 0.0:
+                                            rhs += B * w * self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k])
+                                            if self.ps.surface[k] == 1:
+                                                rhs += B * w * self.ps.p[k]
+                                            else:
+                                                I[pos] = r_i
+                                                J[pos] = self.ps.row[k]
+                                                V[pos] = -B * w
+                                                pos += 1
+                            else:
+                                # no fluid at the marker: level-0 closure for this pair
+                                diag -= B
+                                rhs += B * self.rho0 * fJ.dot(-xij)
+                    I[pos] = r_i
+                    J[pos] = r_i
+                    V[pos] = diag
+                    pos += 1
+                    b[r_i] = rhs
+                while pos < end:            # unused reserved slots: explicit zeros on the diagonal
+                    I[pos] = r_i
+                    J[pos] = r_i
+                    V[pos] = 0.0
+                    pos += 1
+                x0[r_i] = self.ps.p[i]
+
+    def assemble_coo(self):
+        n = self.ps.n
+        nrows = self.number_rows(n)
+        if nrows + 1 > len(self.indptr):
+            self._alloc_csr(int(nrows * 1.3) + 1, len(self.indices))
+        self.indptr[: nrows + 1] = 0
+        self.count_coo(n, self.indptr)
+        np.cumsum(self.indptr[: nrows + 1], out=self.indptr[: nrows + 1])
+        nnz = int(self.indptr[nrows])
+        if nnz > len(self.indices) or len(self.coo_i) < nnz:
+            keep = self.indptr[: nrows + 1].copy()
+            self._alloc_csr(len(self.b), max(len(self.indices), int(nnz * 1.3) + 1))
+            self.indptr[: nrows + 1] = keep
+        self.fill_coo(n, float(self.cfg.epsilon), self.indptr, self.coo_i, self.indices, self.data, self.b, self.x0)
+        return nrows, nnz
+
     @ti.kernel
     def scatter_solution(self, n: ti.i32, x: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         for i in range(n):
@@ -430,10 +554,17 @@ class ISPHScheme:
         self.predictor(n)
         ti.sync()
         self.timers["predictor"] += time.perf_counter() - t0
-        nrows, nnz = self._timed("assemble", self.assemble)
         t0 = time.perf_counter()
-        indptr, indices, data, b, x0 = self.csr(nrows)
-        res = self.solver.solve(indptr, indices, data, b, x0)
+        if self.cfg.sgfgp_level == 0:
+            nrows, nnz = self._timed("assemble", self.assemble)
+            t0 = time.perf_counter()
+            indptr, indices, data, b, x0 = self.csr(nrows)
+            res = self.solver.solve(indptr, indices, data, b, x0, symmetric=True)
+        else:
+            nrows, nnz = self._timed("assemble", self.assemble_coo)
+            t0 = time.perf_counter()
+            b, x0 = self.b[:nrows], self.x0[:nrows]
+            res = self.solver.solve_coo(self.coo_i[:nnz], self.indices[:nnz], self.data[:nnz], b, x0)
         self.timers["solve"] += time.perf_counter() - t0
         self.ksp_iterations.append(res.iterations)
         if not res.converged:

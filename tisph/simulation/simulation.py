@@ -170,6 +170,7 @@ class Simulation:
         sch = self.scheme
         self._progress(0.0, force=False)
         cols = self.ps.to_numpy()
+        cols["active"] = self.grid.active.to_numpy()     # wall particles inside some fluid support
         n = self.ps.n
         its = np.array(sch.ksp_iterations or [0])
         phases = dict(sch.timers)
@@ -185,6 +186,8 @@ class Simulation:
             "wall_time_s": float(wall), "time_per_phase_s": phases,
             "ksp": {**self.solver.describe(), "iterations_mean": float(its.mean()),
                     "iterations_max": int(its.max())},
+            "ppe": {"sgfgp_level": int(cfg.sgfgp_level), "symmetric": cfg.sgfgp_level == 0,
+                    "format": "csr" if cfg.sgfgp_level == 0 else "coo"},
             "versions": metadata.versions(), "threads": self.threads or backend.default_threads(),
             "petsc_options": metadata.petsc_options(), "run": metadata.run_context(),
             "particle_steps_per_s": float(n * sch.step_count / wall) if wall > 0 else 0.0,

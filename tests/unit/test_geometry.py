@@ -1,0 +1,133 @@
+"""Geometry: signed distance and normals (mesh against analytic), band thickness, leaking meshes, CSG frames."""
+import numpy as np
+import pytest
+
+from tisph.geometry import (Box, Cone, Container, Cylinder, GeometryError, Hemisphere, Mesh, Pyramid, Sphere,
+                            boundary_edges, wall_band)
+from tisph.geometry.scene import band_thickness
+
+pytestmark = pytest.mark.unit
+
+
+def icosphere(radius=1.0, level=4):
+    t = (1 + 5 ** 0.5) / 2
+    V = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
+                  [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]], float)
+    F = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
+                  [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
+                  [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]])
+    V = list(V / np.linalg.norm(V, axis=1, keepdims=True))
+    for _ in range(level):
+        mid = {}
+        newF = []
+
+        def m(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in mid:
+                p = V[a] + V[b]
+                V.append(p / np.linalg.norm(p))
+                mid[key] = len(V) - 1
+            return mid[key]
+        for a, b, c in F:
+            ab, bc, ca = m(a, b), m(b, c), m(c, a)
+            newF += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+        F = np.array(newF)
+    return radius * np.array(V), np.array(F)
+
+
+def test_sphere_mesh_signed_distance_and_normals_match_analytic():
+    R, d0 = 0.05, 0.005
+    V, F = icosphere(R, level=5)
+    mesh = Mesh(V=V, F=F)
+    sph = Sphere((0, 0, 0), R)
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(4000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    r = R + rng.uniform(-3 * d0, 3 * d0, 4000)
+    x = u * r[:, None]
+    sm, cm = mesh.sdf_closest(x)
+    sa, ca = sph.sdf_closest(x)
+    assert np.max(np.abs(sm - sa)) < 0.05 * d0
+    inside = sm < -0.1 * d0
+    dm, nm, _ = mesh.wall_frame(x[inside])
+    da, na, _ = sph.wall_frame(x[inside])
+    ang = np.degrees(np.arccos(np.clip(np.sum(nm * na, axis=1), -1, 1)))
+    assert ang.max() < 5.0
+    assert np.all(np.sign(sm[np.abs(sa) > 0.01 * d0]) == np.sign(sa[np.abs(sa) > 0.01 * d0]))
+
+
+def _cube_mesh():
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    F = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [1, 2, 6], [1, 6, 5],
+                  [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
+    return V, F
+
+
+def test_leaking_mesh_is_refused_or_repaired():
+    V, F = _cube_mesh()
+    leaky = F[2:]                                    # bottom face removed
+    assert len(boundary_edges(leaky)[0]) == 4
+    with pytest.raises(GeometryError, match="not watertight"):
+        Mesh(V=V, F=leaky, holes="refuse")
+    m = Mesh(V=V, F=leaky, holes="fan")
+    assert m.n_holes == 1 and len(boundary_edges(m.F)[0]) == 0
+    assert abs(m.volume() - 1.0) < 1e-12
+    s = m.sdf(np.array([[0.5, 0.5, 0.5], [0.5, 0.5, -0.2], [0.5, 0.5, 0.1]]))
+    assert s[0] == pytest.approx(-0.5) and s[1] == pytest.approx(0.2) and s[2] == pytest.approx(-0.1)
+
+
+def test_inverted_mesh_orientation_is_fixed():
+    V, F = _cube_mesh()
+    m = Mesh(V=V, F=F[:, ::-1])
+    assert m.sdf(np.array([[0.5, 0.5, 0.5]]))[0] < 0
+
+
+def test_nonmanifold_mesh_is_refused():
+    V, F = _cube_mesh()
+    with pytest.raises(GeometryError, match="non-manifold"):
+        Mesh(V=np.vstack([V, [[0.5, -1, 0.5]]]), F=np.vstack([F, [[0, 1, 8]]]))
+
+
+def test_band_thickness_and_frames_of_a_tank_with_an_object():
+    d0, hf = 0.01, 1.2
+    t = band_thickness(d0, hf)
+    assert t >= 2 * hf * d0
+    solid = Container((0, 0, 0), (0.2, 0.2, 0.2)) | Sphere((0.1, 0.1, 0.05), 0.04)
+    band = wall_band(solid, d0, (-0.05, -0.05, -0.05), (0.25, 0.25, 0.2), t)
+    assert band.d.max() <= t + 1e-12 and band.d.min() > 0
+    # every band particle's marker is on the wetted surface
+    X = band.x - band.d[:, None] * band.n
+    assert np.max(np.abs(solid.sdf(X))) < 1e-9
+    assert np.allclose(np.linalg.norm(band.n, axis=1), 1.0)
+    # nothing deeper than the band was kept, and a full fill would need more
+    assert band.fraction < 1.0
+    # bottom wall: n = (0, 0, -1) away from the sphere and the side walls
+    mid = (np.abs(band.x[:, 0] - 0.1) > 0.07) & (band.x[:, 2] < 0) & (band.x[:, 0] > 0.03) & \
+          (band.x[:, 0] < 0.17) & (band.x[:, 1] > 0.03) & (band.x[:, 1] < 0.17)
+    assert np.allclose(band.n[mid], [0, 0, -1])
+
+
+def test_concave_junction_frames():
+    """Under a block resting on the floor the marker is the wetted edge, not a point buried in the block."""
+    solid = Container((0, 0, 0), (1, 1, 1)) | Box((0.5, 0.0, -0.1), (0.8, 1.0, 0.3))
+    x = np.array([[0.55, 0.5, -0.05], [0.45, 0.5, -0.05]])
+    s, c = solid.sdf_closest(x)
+    assert s[0] == pytest.approx(-np.hypot(0.05, 0.05)) and np.allclose(c[0], [0.5, 0.5, 0.0])
+    assert s[1] == pytest.approx(-0.05) and np.allclose(c[1], [0.45, 0.5, 0.0])
+
+
+@pytest.mark.parametrize("solid, inside, outside", [
+    (Hemisphere((0, 0, 0), 1.0), (0, 0, 0.5), (0, 0, -0.1)),
+    (Pyramid((0, 0, 0), 1.0, 2.0), (0, 0, 1.0), (0.9, 0, 1.5)),
+    (Cylinder((0, 0, 0), 1.0, 2.0), (0.5, 0, 1.0), (1.1, 0, 1.0)),
+    (Cone((0, 0, 0), 1.0, 2.0), (0.2, 0, 0.5), (0.8, 0, 1.5)),
+    (Box((0, 0, 0), (1, 1, 1)) - Box((0.4, -1, 0.5), (0.6, 2, 2)), (0.2, 0.5, 0.7), (0.5, 0.5, 0.7)),
+])
+def test_analytic_solids_sign(solid, inside, outside):
+    s = solid.sdf(np.array([inside, outside], float))
+    assert s[0] < 0 < s[1]
+
+
+def test_transform_moves_and_scales():
+    s = Sphere((0, 0, 0), 1.0).transformed(scale=2.0, rotate=(0, 0, 90), translate=(5, 0, 0))
+    assert s.sdf(np.array([[5.0, 0, 0], [8.0, 0, 0]])) == pytest.approx([-2.0, 1.0])

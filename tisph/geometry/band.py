@@ -1,0 +1,97 @@
+"""Wall and fluid particles on the regular d0 lattice from a solid (model only what the scene needs).
+
+``wall_band(solid, d0, lo, hi, thickness, wet_box)`` keeps the lattice points inside the solid
+(sdf <= 0) that lie within ``thickness`` of its surface (at least the kernel support 2h, so every
+fluid particle and every SGFGP marker sees a full solid side) and whose closest surface point lies in
+the region the fluid can reach (``wet_box``, e.g. the tank interior up to the highest water level plus
+a margin). It also reports how many points a full fill of the solid inside [lo, hi] would need, for
+``metrics.wall_band_fraction``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .box import lattice_box
+from .solids import GeometryError
+
+
+@dataclass
+class WallBand:
+    x: np.ndarray
+    d: np.ndarray
+    n: np.ndarray
+    n_full: int
+
+    @property
+    def fraction(self) -> float:
+        return len(self.x) / max(1, self.n_full)
+
+
+def wall_band(solid, d0, lo, hi, thickness, wet_box=None, chunk=200_000) -> WallBand:
+    pts = lattice_box(lo, hi, d0)
+    if len(pts) == 0:
+        raise GeometryError("the domain box holds no lattice points")
+    _set_refine_depth(solid, 1.5 * thickness)
+    keep_x, keep_d, keep_n = [], [], []
+    n_full = 0
+    for k in range(0, len(pts), chunk):
+        x = pts[k:k + chunk]
+        s, c = solid.sdf_closest(x)
+        inside = s <= 1e-6 * d0          # a lattice point on the surface belongs to the solid
+        n_full += int(inside.sum())
+        band = inside & (s >= -thickness)
+        if wet_box is not None:
+            wlo, whi = (np.asarray(v, float) for v in wet_box)
+            tol = 1e-9 + 1e-6 * d0
+            band &= np.all((c >= wlo - tol) & (c <= whi + tol), axis=1)
+        xb, cb = x[band], c[band]
+        delta = xb - cb
+        d = np.linalg.norm(delta, axis=1)
+        ok = d > 1e-12 * d0
+        if not np.all(ok):
+            # a lattice point exactly on the surface: push its marker by a hair along the solid normal
+            d[~ok] = 1e-9 * d0
+        n = np.zeros_like(delta)
+        n[ok] = delta[ok] / d[ok, None]
+        if not np.all(ok):
+            n[~ok] = _fd_normal(solid, xb[~ok], 1e-4 * d0)
+        keep_x.append(xb)
+        keep_d.append(d)
+        keep_n.append(n)
+    return WallBand(np.concatenate(keep_x), np.concatenate(keep_d), np.concatenate(keep_n), n_full)
+
+
+def _fd_normal(solid, x, eps):
+    g = np.zeros_like(x)
+    for a in range(3):
+        e = np.zeros(3)
+        e[a] = eps
+        g[:, a] = (solid.sdf(x + e) - solid.sdf(x - e)) / (2 * eps)
+    nrm = np.linalg.norm(g, axis=1, keepdims=True)
+    return -g / np.maximum(nrm, 1e-300)
+
+
+def fluid_lattice(solid, d0, fill_lo, fill_hi, keep=None):
+    """Lattice points of the box [fill_lo, fill_hi] outside the solid (and where ``keep(x)`` is true)."""
+    pts = lattice_box(fill_lo, fill_hi, d0)
+    _set_refine_depth(solid, 2.0 * d0)     # only the sign matters here
+    s = solid.sdf(pts) if len(pts) else np.zeros(0)
+    mask = s > 1e-6 * d0
+    if keep is not None:
+        mask &= keep(pts)
+    return pts[mask]
+
+
+def _set_refine_depth(solid, depth):
+    """Tell every CSG node how deep a wall band reaches, so it refines only the points that matter."""
+    if hasattr(solid, "near"):          # meshes: exact distances only within the band's reach
+        solid.near = depth
+    if hasattr(solid, "parts"):
+        solid.refine_depth = depth
+        for p in solid.parts:
+            _set_refine_depth(p, depth)
+    for attr in ("solid", "a", "b"):
+        if hasattr(solid, attr) and isinstance(getattr(solid, attr), object) and hasattr(getattr(solid, attr), "sdf_closest"):
+            _set_refine_depth(getattr(solid, attr), depth)
