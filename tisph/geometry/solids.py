@@ -42,6 +42,10 @@ class Solid:
     def sdf(self, x):
         return self.sdf_closest(x)[0]
 
+    def projectors(self):
+        """Closest-point maps onto the primitive surfaces that make up this solid's surface."""
+        return [lambda x: self.sdf_closest(x)[1]]
+
     def contains(self, x):
         return self.sdf(np.asarray(x, float).reshape(-1, 3)) < 0
 
@@ -88,8 +92,7 @@ class _Composite(Solid):
         res = [p.sdf_closest(x) for p in self.parts]
         svals = [r[0] for r in res]
         S = self._combine(svals)
-        # plain choice (exact outside): the deciding part
-        idx = self._decider(svals)
+        idx = self._decider(svals)                 # plain choice (exact outside): the deciding part
         c = np.stack([r[1] for r in res], axis=0)[idx, np.arange(len(x))]
         inside = S < 0
         depth = getattr(self, "refine_depth", None)
@@ -100,27 +103,25 @@ class _Composite(Solid):
         xi = x[inside]
         L = max(1e-3, float(np.max(np.abs(xi))))
         tol = 1e-9 * L
+        reach = depth if depth is not None else np.inf
         best_d = np.full(len(xi), np.inf)
         best_c = c[inside].copy()
-        cands = [r[1][inside] for r in res]
-        for k, ck in enumerate(cands):
-            on = self._offer(xi, ck, tol, best_d, best_c)
-            for j in range(len(self.parts)):
-                if j == k or np.all(on):
+        projs = self.projectors()
+        P = [f(xi) for f in projs]
+        D = [np.linalg.norm(xi - q, axis=1) for q in P]
+        for q in P:                                 # faces: each primitive surface's closest point
+            self._offer(xi, q, tol, best_d, best_c)
+        for a in range(len(projs)):                 # edges: where two primitive surfaces meet
+            for b in range(a + 1, len(projs)):
+                m = (D[a] < reach) & (D[b] < reach) & (best_d > np.maximum(D[a], D[b]) + tol)
+                if not np.any(m):
                     continue
-                # edge points only where this part's own closest point is buried in another part
-                bad = ~on & (self.parts[j].sdf(ck) < 0)
-                if not np.any(bad):
-                    continue
-                e = ck[bad].copy()
-                for _ in range(16):
-                    e = self.parts[j].sdf_closest(e)[1]
-                    e = self.parts[k].sdf_closest(e)[1]
-                sub_d = best_d[bad]
-                sub_c = best_c[bad]
-                self._offer(xi[bad], e, 1e3 * tol, sub_d, sub_c)
-                best_d[bad] = sub_d
-                best_c[bad] = sub_c
+                e = P[a][m]
+                for _ in range(24):
+                    e = projs[a](projs[b](e))
+                sub_d, sub_c = best_d[m], best_c[m]
+                self._offer(xi[m], e, 1e3 * tol, sub_d, sub_c)
+                best_d[m], best_c[m] = sub_d, sub_c
         found = np.isfinite(best_d)
         Sin = S[inside]
         Sin[found] = -best_d[found]
@@ -131,6 +132,12 @@ class _Composite(Solid):
         S[inside] = Sin
         c[inside] = best_c
         return S, c
+
+    def projectors(self):
+        out = []
+        for p in self.parts:
+            out += p.projectors()
+        return out
 
     def _offer(self, xi, cand, tol, best_d, best_c):
         on = np.abs(self._sdf_only(cand)) <= tol
@@ -177,6 +184,9 @@ class _Complement(Solid):
     def __init__(self, solid):
         self.solid = solid
 
+    def projectors(self):
+        return self.solid.projectors()
+
     def sdf_closest(self, x):
         s, c = self.solid.sdf_closest(x)
         return -s, c
@@ -200,6 +210,11 @@ class Transformed(Solid):
         self.solid, self.scale = solid, float(scale)
         self.R = _rotation(rotate)
         self.t = np.asarray(translate, dtype=float).reshape(3)
+
+    def projectors(self):
+        def wrap(f):
+            return lambda x: (f(((x - self.t) @ self.R) / self.scale) * self.scale) @ self.R.T + self.t
+        return [wrap(f) for f in self.solid.projectors()]
 
     def sdf_closest(self, x):
         xl = ((x - self.t) @ self.R) / self.scale          # R^T (x - t) / s, row vectors
@@ -238,6 +253,17 @@ class Sphere(Solid):
         return rr - self.r, self.c0 + self.r * u
 
 
+def _face_projectors(lo, hi, faces):
+    """Closest-point maps onto the faces (axis, value) of the box [lo, hi] (clipped into the face)."""
+    def make(ax, val):
+        def f(x):
+            c = np.clip(x, lo, hi)
+            c[:, ax] = val
+            return c
+        return f
+    return [make(ax, val) for ax, val in faces]
+
+
 class Box(Solid):
     """Solid axis-aligned box [lo, hi]."""
 
@@ -245,6 +271,9 @@ class Box(Solid):
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         if np.any(self.hi <= self.lo):
             raise GeometryError(f"box needs lo < hi on every axis (got {lo}, {hi})")
+
+    def projectors(self):
+        return _face_projectors(self.lo, self.hi, [(a, v) for a in range(3) for v in (self.lo[a], self.hi[a])])
 
     def sdf_closest(self, x):
         ctr = 0.5 * (self.lo + self.hi)
@@ -276,6 +305,15 @@ class Container(Solid):
         if np.any(self.hi <= self.lo):
             raise GeometryError(f"container needs lo < hi on every axis (got {lo}, {hi})")
         self.open_top = open_top
+
+    def projectors(self):
+        hi = self.hi.copy()
+        if self.open_top:
+            hi[2] = np.inf
+        faces = [(0, self.lo[0]), (0, self.hi[0]), (1, self.lo[1]), (1, self.hi[1]), (2, self.lo[2])]
+        if not self.open_top:
+            faces.append((2, self.hi[2]))
+        return _face_projectors(self.lo, hi, faces)
 
     def sdf_closest(self, x):
         hi = self.hi.copy()
