@@ -106,6 +106,7 @@ class _Composite(Solid):
         reach = depth if depth is not None else np.inf
         best_d = np.full(len(xi), np.inf)
         best_c = c[inside].copy()
+        self._pool = []
         projs = self.projectors()
         P = [f(xi) for f in projs]
         D = [np.linalg.norm(xi - q, axis=1) for q in P]
@@ -116,12 +117,22 @@ class _Composite(Solid):
                 m = (D[a] < reach) & (D[b] < reach) & (best_d > np.maximum(D[a], D[b]) + tol)
                 if not np.any(m):
                     continue
-                e = P[a][m]
-                for _ in range(24):
-                    e = projs[a](projs[b](e))
+                e = _edge_point(projs[a], projs[b], xi[m], P[a][m], reach)
                 sub_d, sub_c = best_d[m], best_c[m]
                 self._offer(xi[m], e, 1e3 * tol, sub_d, sub_c)
                 best_d[m], best_c[m] = sub_d, sub_c
+        # last resort and check: the nearest of all surface points found for any query point (a
+        # KD-tree over them), which resolves points whose own candidates are all buried, e.g. floor
+        # particles under the flat base of an object sunk into the floor, up to the spacing of the queries
+        pool = self._pool
+        if pool:
+            from scipy.spatial import cKDTree
+            allc = np.concatenate(pool)
+            dk, ik = cKDTree(allc).query(xi)
+            take = dk < best_d - tol
+            best_d[take] = dk[take]
+            best_c[take] = allc[ik[take]]
+        self._pool = []
         found = np.isfinite(best_d)
         Sin = S[inside]
         Sin[found] = -best_d[found]
@@ -141,6 +152,8 @@ class _Composite(Solid):
 
     def _offer(self, xi, cand, tol, best_d, best_c):
         on = np.abs(self._sdf_only(cand)) <= tol
+        if hasattr(self, "_pool") and np.any(on):
+            self._pool.append(cand[on])
         d = np.linalg.norm(xi - cand, axis=1)
         take = on & (d < best_d)
         best_d[take] = d[take]
@@ -423,3 +436,35 @@ def Pyramid(base_center, half_width, height):
         faces.append(HalfSpace(edge, nrm))
     del apex
     return Intersection(*faces)
+
+
+def _edge_point(proj_a, proj_b, x, c, reach, iters=30):
+    """A point of the curve where surfaces a and b meet, near c (on a): Newton steps on the distance to b
+    taken in a's tangent plane, each followed by a projection back onto a. Unlike alternating projections
+    this also converges where the two surfaces are nearly parallel (an object's base resting on a floor)."""
+    na = x - c
+    nrm = np.linalg.norm(na, axis=1, keepdims=True)
+    na = np.where(nrm > 0, na / np.maximum(nrm, 1e-300), 0.0)
+    h = 1e-3 * reach if np.isfinite(reach) else 1e-6
+    for _ in range(iters):
+        cb = proj_b(c)
+        vb = c - cb
+        db = np.linalg.norm(vb, axis=1, keepdims=True)
+        if np.all(db < 1e-12):
+            break
+        ub = np.where(db > 0, vb / np.maximum(db, 1e-300), 0.0)
+        t = ub - np.sum(ub * na, axis=1, keepdims=True) * na
+        t2 = np.sum(t * t, axis=1, keepdims=True)
+        step = np.where(t2 > 1e-12, db * t / np.maximum(t2, 1e-12), vb)     # along a toward b
+        sl = np.linalg.norm(step, axis=1, keepdims=True)
+        lim = reach if np.isfinite(reach) else 1.0
+        step = np.where(sl > lim, step * lim / np.maximum(sl, 1e-300), step)
+        c_new = proj_a(c - step)
+        # refresh a's normal at the new point from a small offset along the old one
+        off = c_new + h * na
+        pa = proj_a(off)
+        nn = off - pa
+        nl = np.linalg.norm(nn, axis=1, keepdims=True)
+        na = np.where(nl > 1e-300, nn / np.maximum(nl, 1e-300), na)
+        c = c_new
+    return c
