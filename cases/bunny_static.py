@@ -79,6 +79,7 @@ class BunnyStatic(Case):
         sc, band = solid_scene(self.solid, p.d0, p.h_factor, (0, 0, 0), (p.L, p.W, p.H), (-t, -t, -t),
                                (p.L + t, p.W + t, top), wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
+        self.n_removed = sc.notes["n_fluid_enclosed_removed"]
         ctr = 0.5 * (lo + hi)
         pts = {}
         for name, u in POINT_DIRECTIONS.items():
@@ -112,7 +113,8 @@ class BunnyStatic(Case):
         l2 = float(np.sqrt(np.sum((pr[interior] - pth[interior]) ** 2) / np.sum(pth[interior] ** 2)))
         out = {"p_points_max_rel_error": max(errs.values()), "n_penetrated": int(inside.sum()),
                "p_profile_rel_l2": l2, "max_speed": float(np.linalg.norm(c["v"][fl], axis=1).max()),
-               "wall_band_fraction": float(self.band.fraction), "n_wall_full_fill": int(self.band.n_full)}
+               "wall_band_fraction": float(self.band.fraction), "n_wall_full_fill": int(self.band.n_full),
+               "n_fluid_enclosed_removed": int(self.n_removed)}
         out.update({f"p_{k}_rel_error": v for k, v in errs.items()})
         return out
 

@@ -73,15 +73,39 @@ def _fd_normal(solid, x, eps):
     return -g / np.maximum(nrm, 1e-300)
 
 
-def fluid_lattice(solid, d0, fill_lo, fill_hi, keep=None):
-    """Lattice points of the box [fill_lo, fill_hi] outside the solid (and where ``keep(x)`` is true)."""
-    pts = lattice_box(fill_lo, fill_hi, d0)
+def fluid_lattice(solid, d0, fill_lo, fill_hi, keep=None, connected=True):
+    """Lattice points of the box [fill_lo, fill_hi] outside the solid (and where ``keep(x)`` is true).
+
+    With ``connected`` (default), only the water connected (through face-neighbouring lattice points) to
+    the top layer of the fill box is kept: pockets the solids enclose (a hole under a scanned object's
+    base, a closed cavity) would form fluid regions without a free surface, whose pressure is defined
+    only up to a constant. ``fluid_lattice.last_removed`` tells how many points were dropped.
+    """
+    from .box import _axis
+    ax = [_axis(fill_lo[k], fill_hi[k], d0) for k in range(3)]
+    shape = tuple(len(a) for a in ax)
+    pts = np.stack(np.meshgrid(*ax, indexing="ij"), -1).reshape(-1, 3)
     _set_refine_depth(solid, 2.0 * d0)     # only the sign matters here
     s = solid.sdf(pts) if len(pts) else np.zeros(0)
     mask = s > 1e-6 * d0
     if keep is not None:
         mask &= keep(pts)
+    removed = 0
+    if connected and mask.any():
+        from scipy import ndimage
+        grid = mask.reshape(shape)
+        lab, nlab = ndimage.label(grid)
+        top = np.unique(lab[:, :, -1])
+        top = top[top > 0]
+        if len(top):
+            ok = np.isin(lab, top)
+            removed = int(grid.sum() - ok.sum())
+            mask = ok.reshape(-1)
+    fluid_lattice.last_removed = removed
     return pts[mask]
+
+
+fluid_lattice.last_removed = 0
 
 
 def _set_refine_depth(solid, depth):

@@ -37,6 +37,7 @@ def solid_scene(solid, d0, h_factor, fill_lo, fill_hi, domain_lo, domain_hi, wet
         return out
 
     sc = Scene(fluid, band.x, band.d, band.n, box_lo=dlo, box_hi=dhi, fluid_region=region)
+    sc.notes["n_fluid_enclosed_removed"] = fluid_lattice.last_removed
     sc.notes["wall_band_fraction"] = band.fraction
     sc.notes["n_wall_full_fill"] = band.n_full
     return sc, band

@@ -485,6 +485,21 @@ class ISPHScheme:
                         sw += w
                         # each fluid pressure carried to x_j with the Neumann gradient (3.13)
                         sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k]))
+                if sw == 0.0:
+                    # no fluid at the marker (a crevice narrower than the lattice): carry the fluid
+                    # pressures around the wall particle itself, still consistent with (3.12)
+                    xj = self.ps.x[j]
+                    c = self.grid.cell_of(xj)
+                    for dx in ti.static(range(-1, 2)):
+                        for dy in ti.static(range(-1, 2)):
+                            rng = self.grid.column_range(c, dx, dy)
+                            for k in range(rng[0], rng[1]):
+                                if self.ps.kind[k] == FLUID:
+                                    r = (xj - self.ps.x[k]).norm()
+                                    if r < 2.0 * h:
+                                        w = cubic_w(r, h)
+                                        sw += w
+                                        sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(xj - self.ps.x[k]))
                 pj = 0.0
                 if sw > 0:
                     pj = sp / sw
