@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tisph.case import Case, ISPHParams, Probe, Scene
-from tisph.geometry import lattice_box, tank_walls
+from tisph.case import Case, ISPHParams, Probe, Scene  # noqa: F401
+from tisph.geometry import Container
+from tisph.geometry.scene import band_thickness, solid_scene
 
 
 @dataclass
@@ -46,16 +47,12 @@ class Hydrostatic(Case):
 
     def build(self) -> Scene:
         p = self.params
-        fluid = lattice_box((0, 0, 0), (p.L, p.W, p.H), p.d0)
-        thickness = math.ceil(2 * p.h_factor + 0.5) * p.d0
-        wx, wd, wn = tank_walls((0, 0, 0), (p.L, p.W, p.H), p.d0, thickness, top=p.H + p.freeboard)
-
-        def region(x):
-            return np.all((x >= 0) & (x <= np.array([p.L, p.W, np.inf])), axis=1)
-
-        return Scene(fluid, wx, wd, wn, box_lo=np.array([-thickness] * 3),
-                     box_hi=np.array([p.L + thickness, p.W + thickness, p.H + p.freeboard + 0.05]),
-                     fluid_region=region)
+        t = band_thickness(p.d0, p.h_factor)
+        top = p.H + p.freeboard
+        sc, self.band = solid_scene(Container((0, 0, 0), (p.L, p.W, p.H)), p.d0, p.h_factor, (0, 0, 0),
+                                    (p.L, p.W, p.H), (-t, -t, -t), (p.L + t, p.W + t, top),
+                                    wet_box=((0, 0, 0), (p.L, p.W, top)))
+        return sc
 
     def probes(self):
         p = self.params
@@ -85,6 +82,7 @@ class Hydrostatic(Case):
             "p_bottom_rel_error_step1": abs(float(pb[k1]) - pth_bottom) / pth_bottom,
             "p_profile_rel_l2": l2,
             "max_speed": float(speed.max()),
+            "wall_band_fraction": float(self.band.fraction),
         }
 
     def plots(self, run, plot_dir):

@@ -1,6 +1,8 @@
 """Cell-linked-list neighbour search by counting sort + prefix sum (thesis A.2).
 
-Each step: (1) every particle gets the key of its cell (cell size = support 2h); (2) cells are counted
+Each step: (1) every particle gets the key of its cell (cell size = support 2h / ``reach``, default half the
+support, so that a particle's candidates are the 5 x 5 x 5 cells around it: 42 % fewer than 3 x 3 x 3
+cells of size 2h); (2) cells are counted
 (atomic integer adds, deterministic), (3) an exclusive prefix sum gives each cell's start, (4) a stable
 serial scatter gives each particle its new index, and the ParticleSet is permuted so that each cell's
 particles are contiguous and in the previous order (deterministic for any thread count); (5) the
@@ -34,12 +36,14 @@ class NeighborOverflow(RuntimeError):
 
 @ti.data_oriented
 class NeighborGrid:
-    def __init__(self, ps, lo, hi, support: float, max_neighbors: int = 96):
+    def __init__(self, ps, lo, hi, support: float, max_neighbors: int = 96, reach: int = 2):
         self.ps = ps
         self.support = float(support)
+        self.R = int(reach)
+        self.cell = self.support / self.R
         self.lo_np = np.asarray(lo, dtype=np.float64)
         hi = np.asarray(hi, dtype=np.float64)
-        dims = np.maximum(1, np.ceil((hi - self.lo_np) / self.support).astype(int))
+        dims = np.maximum(1, np.ceil((hi - self.lo_np) / self.cell).astype(int))
         self.dims_np = dims
         self.n_cells = int(np.prod(dims))
         if self.n_cells > 200_000_000:
@@ -62,7 +66,7 @@ class NeighborGrid:
     def cell_of(self, xi):
         c = ti.Vector([0, 0, 0])
         for d in ti.static(range(3)):
-            c[d] = ti.min(ti.max(int(ti.floor((xi[d] - self.lo[d]) / self.support)), 0), self.dims[d] - 1)
+            c[d] = ti.min(ti.max(int(ti.floor((xi[d] - self.lo[d]) / self.cell)), 0), self.dims[d] - 1)
         return c
 
     @ti.func
@@ -78,7 +82,7 @@ class NeighborGrid:
             xi = self.ps.x[i]
             out = 0
             for d in ti.static(range(3)):
-                s = (xi[d] - self.lo[d]) / self.support
+                s = (xi[d] - self.lo[d]) / self.cell
                 if s < 0 or s >= self.dims[d] or s != s:
                     out = 1
             if out:
@@ -116,13 +120,13 @@ class NeighborGrid:
             xi = self.ps.x[i]
             c = self.cell_of(xi)
             cnt = 0
-            for dx in ti.static(range(-1, 2)):
-                for dy in ti.static(range(-1, 2)):
+            for dx in ti.static(range(-self.R, self.R + 1)):
+                for dy in ti.static(range(-self.R, self.R + 1)):
                     cx = c[0] + dx
                     cy = c[1] + dy
                     if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
-                        z0 = ti.max(c[2] - 1, 0)
-                        z1 = ti.min(c[2] + 1, self.dims[2] - 1)
+                        z0 = ti.max(c[2] - self.R, 0)
+                        z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
                         base = (cx * self.dims[1] + cy) * self.dims[2]
                         for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
                             if j != i:
@@ -144,8 +148,8 @@ class NeighborGrid:
                 xm = self.ps.x[i] - self.ps.d[i] * self.ps.nw[i]
                 c = self.cell_of(xm)
                 cnt = 0
-                for dx in ti.static(range(-1, 2)):
-                    for dy in ti.static(range(-1, 2)):
+                for dx in ti.static(range(-self.R, self.R + 1)):
+                    for dy in ti.static(range(-self.R, self.R + 1)):
                         rng = self.column_range(c, dx, dy)
                         for j in range(rng[0], rng[1]):
                             xmj = xm - self.ps.x[j]
@@ -161,13 +165,13 @@ class NeighborGrid:
 
     @ti.func
     def column_range(self, c, dx: ti.template(), dy: ti.template()):
-        """Index range [start, end) of the particles in the cells (c+dx, c+dy, c_z-1 .. c_z+1)."""
+        """Index range [start, end) of the particles in the cells (c+dx, c+dy, c_z-R .. c_z+R)."""
         cx = c[0] + dx
         cy = c[1] + dy
         rng = ti.Vector([0, 0])
         if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
-            z0 = ti.max(c[2] - 1, 0)
-            z1 = ti.min(c[2] + 1, self.dims[2] - 1)
+            z0 = ti.max(c[2] - self.R, 0)
+            z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
             base = (cx * self.dims[1] + cy) * self.dims[2]
             rng = ti.Vector([self.cell_start[base + z0], self.cell_start[base + z1 + 1]])
         return rng
@@ -183,13 +187,13 @@ class NeighborGrid:
         """Call ``task(j, x_qj, r_qj, ret)`` for every particle j within 2h of the point xq."""
         c = self.cell_of(xq)
         r2max = self.support * self.support
-        for dx in ti.static(range(-1, 2)):
-            for dy in ti.static(range(-1, 2)):
+        for dx in ti.static(range(-self.R, self.R + 1)):
+            for dy in ti.static(range(-self.R, self.R + 1)):
                 cx = c[0] + dx
                 cy = c[1] + dy
                 if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
-                    z0 = ti.max(c[2] - 1, 0)
-                    z1 = ti.min(c[2] + 1, self.dims[2] - 1)
+                    z0 = ti.max(c[2] - self.R, 0)
+                    z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
                     base = (cx * self.dims[1] + cy) * self.dims[2]
                     for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
                         xqj = xq - self.ps.x[j]

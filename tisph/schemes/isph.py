@@ -490,8 +490,8 @@ class ISPHScheme:
                     # pressures around the wall particle itself, still consistent with (3.12)
                     xj = self.ps.x[j]
                     c = self.grid.cell_of(xj)
-                    for dx in ti.static(range(-1, 2)):
-                        for dy in ti.static(range(-1, 2)):
+                    for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
+                        for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
                             rng = self.grid.column_range(c, dx, dy)
                             for k in range(rng[0], rng[1]):
                                 if self.ps.kind[k] == FLUID:

@@ -32,8 +32,8 @@ class PressureProbes:
             c = self.grid.cell_of(xq)
             sw = 0.0
             sp = 0.0
-            for dx in ti.static(range(-1, 2)):
-                for dy in ti.static(range(-1, 2)):
+            for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
+                for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
                     rng = self.grid.column_range(c, dx, dy)
                     for k in range(rng[0], rng[1]):
                         kk = self.ps.kind[k]

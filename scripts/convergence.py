@@ -1,0 +1,145 @@
+#!/usr/bin/env python
+"""Speed against error: sweep resolution x solver variant x tolerance for one case.
+
+    python scripts/convergence.py CASE --d0 0.02 0.01 [--variant "NAME: PETSc options" ...] [--rtol 1e-6 1e-8]
+                                  [--set NAME=VALUE ...] [--t-end S] [--threads N] [--out DIR] [--metric NAME]
+
+Each configuration is a separate ``scripts/run.py`` process (clean PETSc options), its summary.json is read
+back, and the sweep writes into ``--out`` (default ``sweeps/CASE-<timestamp>``): ``sweep.csv`` (one row per
+run: d0, variant, rtol, status, wall time, particle-steps/s, KSP iterations, every metric), ``sweep.md`` (a
+markdown table) and ``speed_vs_error.png`` (the chosen error metric against wall time, one curve per
+variant and tolerance). Default variant: ``cg_jacobi: -options_file solvers/cg_jacobi.opts``.
+"""
+import argparse
+import csv
+import datetime
+import json
+import os
+import shlex
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case")
+    ap.add_argument("--d0", type=float, nargs="+", required=True)
+    ap.add_argument("--variant", action="append", default=[], help='"NAME: PETSc options"')
+    ap.add_argument("--rtol", type=float, nargs="+", default=[None])
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--t-end", type=float, dest="t_end")
+    ap.add_argument("--threads", type=int)
+    ap.add_argument("--out")
+    ap.add_argument("--metric", help="error metric for the plot (default: the first metric ending in _error or _l2)")
+    args = ap.parse_args()
+    variants = []
+    for v in args.variant or ["cg_jacobi: -options_file solvers/cg_jacobi.opts"]:
+        if ":" not in v:
+            print(f'error: --variant expects "NAME: PETSc options" (got {v!r})', file=sys.stderr)
+            return 2
+        name, opts = v.split(":", 1)
+        variants.append((name.strip(), shlex.split(opts)))
+    out = args.out or os.path.join("sweeps", f"{args.case}-{datetime.datetime.now():%Y%m%d-%H%M%S}")
+    os.makedirs(out, exist_ok=True)
+    rows = []
+    for d0 in args.d0:
+        for name, opts in variants:
+            for rtol in args.rtol:
+                tag = f"{name}_d0-{d0:g}" + (f"_rtol-{rtol:g}" if rtol else "")
+                run_dir = os.path.join(out, "runs", tag)
+                cmd = [sys.executable, os.path.join(ROOT, "scripts", "run.py"), args.case, "--d0", str(d0),
+                       "--out", run_dir, "--quiet"]
+                for s in args.set:
+                    cmd += ["--set", s]
+                if args.t_end:
+                    cmd += ["--t-end", str(args.t_end)]
+                if args.threads:
+                    cmd += ["--threads", str(args.threads)]
+                cmd += opts + (["-ksp_rtol", str(rtol)] if rtol else [])
+                print(f"[sweep] {tag}: {' '.join(shlex.quote(c) for c in cmd[2:])}", file=sys.stderr, flush=True)
+                r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+                summ = os.path.join(run_dir, "summary.json")
+                if r.returncode == 2 or not os.path.exists(summ):
+                    print(f"[sweep] {tag} did not run: {r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode}",
+                          file=sys.stderr)
+                    continue
+                with open(summ) as fh:
+                    s = json.load(fh)
+                row = {"d0": d0, "variant": name, "rtol": s["ksp"]["rtol"], "status": s["status"],
+                       "ksp": f"{s['ksp']['type']}/{s['ksp']['pc_type']}", "wall_time_s": s["wall_time_s"],
+                       "particle_steps_per_s": s.get("particle_steps_per_s"), "n_particles": s["n_fluid"] + s["n_wall"],
+                       "steps": s["steps"], "its_mean": s["ksp"]["iterations_mean"], "its_max": s["ksp"]["iterations_max"]}
+                ph = s["time_per_phase_s"]
+                tot = sum(ph.values()) or 1.0
+                for k, v in ph.items():
+                    row[f"share_{k}"] = v / tot
+                for k, v in s.get("metrics", {}).items():
+                    if isinstance(v, (int, float)):
+                        row[k] = v
+                rows.append(row)
+    if not rows:
+        print("error: no run produced a summary", file=sys.stderr)
+        return 1
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with open(os.path.join(out, "sweep.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    metric = args.metric or next((k for k in keys if k.endswith("_error") or k.endswith("_l2")), None)
+    _markdown(rows, keys, os.path.join(out, "sweep.md"), args)
+    if metric:
+        _plot(rows, metric, os.path.join(out, "speed_vs_error.png"), args.case)
+    print(os.path.join(out, "sweep.md"))
+    return 0
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def _markdown(rows, keys, path, args):
+    skip = {k for k in keys if k.startswith("share_")}
+    cols = [k for k in keys if k not in skip and k not in ("n_lost",)] + ["n_lost"]
+    cols = [c for c in cols if any(c in r for r in rows)]
+    lines = [f"# {args.case}: speed against error", "",
+             "Command: `python scripts/convergence.py " + " ".join(shlex.quote(a) for a in sys.argv[1:]) + "`", "",
+             "| " + " | ".join(cols) + " | phases % (nb/pred/asm/solve/corr/other) |",
+             "|" + "---|" * (len(cols) + 1)]
+    for r in rows:
+        ph = "/".join(f"{100 * r.get('share_' + k, 0):.0f}" for k in
+                      ("neighbors", "predictor", "assemble", "solve", "corrector", "other"))
+        lines.append("| " + " | ".join(_fmt(r.get(c, "")) for c in cols) + f" | {ph} |")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
+def _plot(rows, metric, path, case):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    groups = {}
+    for r in rows:
+        if metric in r and r["status"] == "ok":
+            groups.setdefault((r["variant"], r["rtol"]), []).append(r)
+    for (name, rtol), rs in groups.items():
+        rs = sorted(rs, key=lambda r: r["wall_time_s"])
+        ax.loglog([r["wall_time_s"] for r in rs], [max(r[metric], 1e-16) for r in rs], "o-",
+                  label=f"{name} (rtol {rtol:g})")
+        for r in rs:
+            ax.annotate(f"d0={r['d0']:g}", (r["wall_time_s"], max(r[metric], 1e-16)), fontsize=7)
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel(metric)
+    ax.set_title(f"{case}: error against wall time")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
