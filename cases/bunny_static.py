@@ -31,11 +31,7 @@ class Params(ISPHParams):
     data_dir: str = ""
 
     def validate(self):
-        errs = super().validate()
-        for name in ("L", "W", "H"):
-            v = getattr(self, name)
-            if abs(v / self.d0 - round(v / self.d0)) > 1e-6 or round(v / self.d0) < 8:
-                errs.append(f"{name} = {v} must be a multiple of d0 = {self.d0} and at least 8 d0")
+        errs = super().validate() + self.lattice_errors(("L", "W", "H"), 8)
         if self.scale <= 0:
             errs.append("scale must be positive")
         return errs

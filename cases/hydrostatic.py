@@ -29,13 +29,7 @@ class Params(ISPHParams):
     freeboard: float = 0.05  # wall height above the still water, m
 
     def validate(self):
-        errs = super().validate()
-        for name in ("L", "W", "H"):
-            v = getattr(self, name)
-            if v <= 0:
-                errs.append(f"{name} must be positive (got {v})")
-            elif abs(v / self.d0 - round(v / self.d0)) > 1e-6 or round(v / self.d0) < 4:
-                errs.append(f"{name} = {v} must be a multiple of d0 = {self.d0} and at least 4 d0")
+        errs = super().validate() + self.lattice_errors(("L", "W", "H"), 4)
         if self.freeboard < 0:
             errs.append("freeboard must be >= 0")
         return errs

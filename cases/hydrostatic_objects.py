@@ -27,11 +27,7 @@ class Params(ISPHParams):
     freeboard: float = 0.03
 
     def validate(self):
-        errs = super().validate()
-        for name in ("L", "W", "H"):
-            v = getattr(self, name)
-            if abs(v / self.d0 - round(v / self.d0)) > 1e-6 or round(v / self.d0) < 8:
-                errs.append(f"{name} = {v} must be a multiple of d0 = {self.d0} and at least 8 d0")
+        errs = super().validate() + self.lattice_errors(("L", "W", "H"), 8)
         if self.L < 0.2 or self.W < 0.2 or self.H < 0.1:
             errs.append("the objects need L, W >= 0.2 m and H >= 0.1 m")
         return errs

@@ -94,6 +94,17 @@ class ISPHParams:
     output_every: float = 0.0     # snapshot interval (s); 0: none
     probe_every: float = 0.0      # probe interval (s); 0: every step
 
+    def lattice_errors(self, names, min_cells: int = 4) -> list:
+        """Sentences for the named lengths that are not whole multiples of d0 of at least min_cells."""
+        errs = []
+        for name in names:
+            v = getattr(self, name)
+            if not v > 0:
+                errs.append(f"{name} must be positive (got {v})")
+            elif abs(v / self.d0 - round(v / self.d0)) > 1e-6 or round(v / self.d0) < min_cells:
+                errs.append(f"{name} = {v} must be a multiple of d0 = {self.d0} and at least {min_cells} d0")
+        return errs
+
     def validate(self) -> list:
         from .schemes.config import ISPHConfig
         errs = []

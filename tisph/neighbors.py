@@ -122,21 +122,15 @@ class NeighborGrid:
             cnt = 0
             for dx in ti.static(range(-self.R, self.R + 1)):
                 for dy in ti.static(range(-self.R, self.R + 1)):
-                    cx = c[0] + dx
-                    cy = c[1] + dy
-                    if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
-                        z0 = ti.max(c[2] - self.R, 0)
-                        z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
-                        base = (cx * self.dims[1] + cy) * self.dims[2]
-                        for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
-                            if j != i:
-                                xij = xi - self.ps.x[j]
-                                if xij.dot(xij) < r2max:
-                                    if cnt < self.max_neighbors:
-                                        self.nbr[i, cnt] = j
-                                    cnt += 1
-                                    if self.ps.kind[j] != FLUID:
-                                        self.active[j] = 1
+                    rng = self.column_range(c, dx, dy)
+                    for j in range(rng[0], rng[1]):
+                        xij = xi - self.ps.x[j]
+                        if j != i and xij.dot(xij) < r2max:
+                            if cnt < self.max_neighbors:
+                                self.nbr[i, cnt] = j
+                            cnt += 1
+                            if self.ps.kind[j] != FLUID:
+                                self.active[j] = 1
             if cnt > self.max_neighbors:
                 ti.atomic_add(self.stats[0], 1)
             ti.atomic_max(self.stats[1], cnt)

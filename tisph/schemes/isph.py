@@ -247,6 +247,18 @@ class ISPHScheme:
                 self.ps.row[i] = -1
         return cnt
 
+    @ti.func
+    def laplacian_coeff(self, i, j):
+        """B_ij = -A_ij > 0 of the Laplacian (3.15) with rho_i = rho_j = rho0 (rows multiplied by -1)."""
+        r = (self.ps.x[i] - self.ps.x[j]).norm()
+        return -self.ps.m[j] * (2.0 / self.rho0) * r * cubic_dwdr(r, self.h) / (r * r + self.eta2)
+
+    @ti.func
+    def ppe_source(self, i):
+        """-(right-hand side of (2.47)): -(rho0/dt div(v*)_i + alpha (rho0 - <rho^n>_i)/dt^2)."""
+        dt = self.dt_
+        return -(self.rho0 / dt * self.div[i] + self.cfg.alpha * (self.rho0 - self.ps.rho[i]) / (dt * dt))
+
     @ti.kernel
     def count_nnz(self, n: ti.i32, indptr: ti.types.ndarray(dtype=ti.i32, ndim=1)):
         for i in range(n):
@@ -278,17 +290,13 @@ class ISPHScheme:
                     b[r_i] = self.ps.p[i]
                 else:
                     diag = 0.0
-                    # -(2.47): rows are multiplied by -1
-                    rhs = -(self.rho0 / dt * self.div[i]
-                            + self.cfg.alpha * (self.rho0 - self.ps.rho[i]) / (dt * dt))
+                    rhs = self.ppe_source(i)                  # rows are multiplied by -1
                     pos_diag = -1
                     for k in range(self.ps.nbr_count[i]):
                         j = self.grid.nbr[i, k]
                         kj = self.ps.kind[j]
                         xij = self.ps.x[i] - self.ps.x[j]
-                        r = xij.norm()
-                        # B_ij = -A_ij > 0 (3.15) with rho_i = rho_j = rho0
-                        B = -self.ps.m[j] * (2.0 / self.rho0) * r * cubic_dwdr(r, h) / (r * r + self.eta2)
+                        B = self.laplacian_coeff(i, j)
                         if kj == FLUID:
                             diag += B
                             if self.ps.surface[j] == 1:
@@ -363,14 +371,12 @@ class ISPHScheme:
                     b[r_i] = self.ps.p[i]
                 else:
                     diag = 0.0
-                    rhs = -(self.rho0 / dt * self.div[i]
-                            + self.cfg.alpha * (self.rho0 - self.ps.rho[i]) / (dt * dt))
+                    rhs = self.ppe_source(i)
                     for q in range(self.ps.nbr_count[i]):
                         j = self.grid.nbr[i, q]
                         kj = self.ps.kind[j]
                         xij = self.ps.x[i] - self.ps.x[j]
-                        r = xij.norm()
-                        B = -self.ps.m[j] * (2.0 / self.rho0) * r * cubic_dwdr(r, h) / (r * r + self.eta2)
+                        B = self.laplacian_coeff(i, j)
                         if kj == FLUID:
                             diag += B
                             if self.ps.surface[j] == 1:
