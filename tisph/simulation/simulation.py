@@ -140,32 +140,36 @@ class Simulation:
         n_steps = int(round(self.t_end / cfg.dt))
         probe_stride = max(1, int(round(self.probe_every / cfg.dt)))
         out_stride = max(1, int(round(self.output_every / cfg.dt))) if self.output_every > 0 else 0
-        other = 0.0
         try:
             sch.prepare()
             sch.wall_pressure(self.ps.n)
             self._sample_probes()
             if out_stride:
                 self._snapshot()
+            self._setup_s = None
             for k in range(1, n_steps + 1):
                 sch.step()
                 t1 = time.perf_counter()
+                if k == 1:
+                    # the first step compiles every Taichi kernel: account it (with the set-up) apart, so
+                    # that the phase shares and rates describe the steady loop
+                    self._setup_s = t1 - t_start
+                    self._timers_at_setup = dict(sch.timers)
                 if k % probe_stride == 0 or k == n_steps:
                     self._sample_probes()
                 if out_stride and (k % out_stride == 0 or k == n_steps):
                     self._snapshot()
                 self._progress(t_start)
-                other += time.perf_counter() - t1
         except (StepFailure, NeighborOverflow) as exc:
             status, reason = "failed", str(exc)
             if not self.quiet:
                 print(f"[{self.case.name}] stopped: {reason}", file=sys.stderr, flush=True)
         finally:
             wall = time.perf_counter() - t_start
-            result = self._finish(status, reason, wall, other)
+            result = self._finish(status, reason, wall)
         return result
 
-    def _finish(self, status, reason, wall, other):
+    def _finish(self, status, reason, wall):
         cfg = self.cfg
         sch = self.scheme
         self._progress(0.0, force=False)
@@ -173,8 +177,16 @@ class Simulation:
         cols["active"] = self.grid.active.to_numpy()     # wall particles inside some fluid support
         n = self.ps.n
         its = np.array(sch.ksp_iterations or [0])
-        phases = dict(sch.timers)
-        phases["other"] = max(0.0, wall - sum(phases.values()))
+        setup = getattr(self, "_setup_s", None)
+        if setup is not None and sch.step_count > 1:
+            base = self._timers_at_setup
+            phases = {k: v - base.get(k, 0.0) for k, v in sch.timers.items()}
+            loop_wall, loop_steps = wall - setup, sch.step_count - 1
+        else:
+            setup = 0.0 if setup is None else setup
+            phases = dict(sch.timers)
+            loop_wall, loop_steps = wall, sch.step_count
+        phases["other"] = max(0.0, loop_wall - sum(phases.values()))
         fluid = cols["kind"][:n] == FLUID
         n_lost = self._lost(cols, n, fluid)
         summary = {
@@ -183,15 +195,15 @@ class Simulation:
             "n_fluid": int(fluid.sum()), "n_wall": int((cols["kind"][:n] == WALL).sum()),
             "steps": int(sch.step_count), "t_end": float(sch.t), "dt": cfg.dt,
             "max_courant": float(sch.max_courant),
-            "wall_time_s": float(wall), "time_per_phase_s": phases,
+            "wall_time_s": float(wall), "setup_s": float(setup), "time_per_phase_s": phases,
             "ksp": {**self.solver.describe(), "iterations_mean": float(its.mean()),
                     "iterations_max": int(its.max())},
             "ppe": {"sgfgp_level": int(cfg.sgfgp_level), "symmetric": cfg.sgfgp_level == 0,
                     "format": "csr" if cfg.sgfgp_level == 0 else "coo"},
             "versions": metadata.versions(), "threads": self.threads or backend.default_threads(),
             "petsc_options": metadata.petsc_options(), "run": metadata.run_context(),
-            "particle_steps_per_s": float(n * sch.step_count / wall) if wall > 0 else 0.0,
-            "fluid_particle_steps_per_s": float(fluid.sum() * sch.step_count / wall) if wall > 0 else 0.0,
+            "particle_steps_per_s": float(n * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
+            "fluid_particle_steps_per_s": float(fluid.sum() * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
             "memory_bytes_per_particle": self._memory_per_particle(n),
             "n_lost": int(n_lost),
             "metrics": {},
