@@ -90,7 +90,7 @@ class ISPHParams:
     pressure_gradient: str = "corrected"
     n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
     les: bool = False
-    courant_max: float = 1.0
+    courant_max: float = 0.5
     output_every: float = 0.0     # snapshot interval (s); 0: none
     probe_every: float = 0.0      # probe interval (s); 0: every step
 

@@ -72,3 +72,15 @@ def test_sgfgp_levels_agree_on_a_small_tank(tmp_path):
         l2[level] = res.summary["metrics"]["p_profile_rel_l2"]
     assert max(l2.values()) < 0.01
     assert max(l2.values()) - min(l2.values()) < 0.02
+
+
+def test_unstable_run_stops_with_reason_and_summary(tmp_out):
+    """The thesis' symmetric gradient (2.33) drifts on the resting tank and blows up within 0.5 s at d0 = 0.02;
+    the guard must stop it with a reason and a saved summary instead of writing garbage."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.6, pressure_gradient="symmetric")
+    res = sim.run()
+    with open(os.path.join(tmp_out, "summary.json")) as fh:
+        s = json.load(fh)
+    assert s["status"] == "failed"
+    assert "Courant" in s["reason"] or "left the domain" in s["reason"]
+    assert res.summary["steps"] < 600

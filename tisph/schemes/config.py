@@ -24,7 +24,7 @@ class ISPHConfig:
     les: bool = False                # Smagorinsky LES (2.39)-(2.42); arrives with the dam-break issue
     cs: float = 0.2
     max_neighbors: int | None = None
-    courant_max: float = 1.0         # stop the run beyond this Courant number |v|max dt / h
+    courant_max: float = 0.5         # stop the run beyond this Courant number |v|max dt / h
     extra: dict = field(default_factory=dict)
 
     @property

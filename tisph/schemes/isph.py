@@ -569,6 +569,9 @@ class ISPHScheme:
         self.grid.update()
         ti.sync()
         self.timers["neighbors"] += time.perf_counter() - t0
+        if self.grid.n_out_of_grid > 0:
+            raise StepFailure(f"{self.grid.n_out_of_grid} particles left the domain box at t = {self.t:.6g} s "
+                              "(the flow is unstable or the box is too small)")
         t0 = time.perf_counter()
         self.wall_velocity(n)
         self.density_and_surface(n)
