@@ -196,15 +196,12 @@ class NeighborGrid:
                             task(j, xqj, ti.sqrt(r2), ret)
 
     # ------------------------------------------------------------------ driver
-    def update(self, reorder: bool = True):
+    def update(self):
         """Sort particles by cell (permuting the ParticleSet) and rebuild the neighbour lists."""
         n = self.ps.n
         self._count(n)
         self._scan_scatter(n)
-        if reorder:
-            self.ps.permute(self.new_index)
-        else:
-            raise NotImplementedError("the neighbour list requires particles sorted by cell")
+        self.ps.permute(self.new_index)       # the lists and the CSR columns rely on cell-sorted particles
         st = self._fill(n)
         self.n_out_of_grid = int(st[2])
         self.max_count = int(st[1])

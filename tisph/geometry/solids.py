@@ -37,7 +37,8 @@ def _rotation(rotate):
 
 class Solid:
     def sdf_closest(self, x):
-        raise NotImplementedError
+        """(signed distance, closest surface point) of points x (N, 3); every concrete solid defines it."""
+        raise NotImplementedError(f"{type(self).__name__} does not define sdf_closest")
 
     def sdf(self, x):
         return self.sdf_closest(x)[0]
@@ -83,7 +84,7 @@ class _Composite(Solid):
     depth, not a point buried inside another part."""
 
     def _combine(self, svals):
-        raise NotImplementedError
+        raise NotImplementedError(f"{type(self).__name__} must define how it combines its parts")
 
     def _sdf_only(self, x):
         return self._combine([p.sdf(x) for p in self.parts])

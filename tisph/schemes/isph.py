@@ -80,8 +80,7 @@ class ISPHScheme:
         self.wet = ti.field(dtype=ti.i32, shape=cap)           # WALL: marker inside the fluid
         self.body_v = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)
         self.body_a = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)
-        self.stats = ti.field(dtype=f, shape=4)                # 0 max speed, 1 nan count, 2 n surface
-        self.n_rows_f = ti.field(dtype=ti.i32, shape=())
+        self.stats = ti.field(dtype=f, shape=2)                # 0 max speed, 1 NaN count
         # constants frozen into the kernels
         self.h = cfg.h
         self.rho0 = cfg.rho0

@@ -83,11 +83,10 @@ class Simulation:
         self.mass = cfg.rho0 * cfg.d0 ** 3 / lattice_kernel_sum(cfg.h_factor)
         self.ps.add(sc.fluid_x, FLUID, self.mass)
         if nw:
-            body = -1 if sc.wall_body is None else sc.wall_body
             self.ps.add(sc.wall_x, WALL, self.mass, d=sc.wall_d, nw=sc.wall_n)
-            if sc.wall_body is not None:
+            if sc.wall_body is not None:                 # moving-wall bodies (fixed walls: -1)
                 b = self.ps.body.to_numpy()
-                b[nf:nf + nw] = body
+                b[nf:nf + nw] = sc.wall_body
                 self.ps.body.from_numpy(b)
         margin = 2.0 * cfg.support
         self.grid = NeighborGrid(self.ps, np.asarray(sc.box_lo) - margin, np.asarray(sc.box_hi) + margin,
