@@ -80,11 +80,14 @@ REGISTRY = {d.name: d for d in [
 
 
 def data_root(data_dir: str | None = None) -> str:
+    # an explicit choice that does not exist is a mistake to report, never a silent fall-back
+    for given, what in ((data_dir, "data_dir"), (os.environ.get("TISPH_DATA"), "TISPH_DATA")):
+        if given:
+            if not os.path.isdir(given):
+                raise DataError(f"{what} = {given!r} is not a folder; point it to the folder that holds the "
+                                "data sets of shared/data/README.md")
+            return os.path.abspath(given)
     cands = []
-    if data_dir:
-        cands.append(data_dir)
-    if os.environ.get("TISPH_DATA"):
-        cands.append(os.environ["TISPH_DATA"])
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     cands.append(os.path.join(os.path.dirname(here), "shared", "data"))
     for c in cands:

@@ -24,3 +24,11 @@ def test_missing_data_gives_one_clear_error(tmp_path, monkeypatch):
         data.path("stanford_bunny", "bun_zipper.ply", data_dir=str(tmp_path))
     with pytest.raises(data.DataError, match="unknown data set"):
         data.path("nope", "x")
+
+
+def test_explicit_data_dir_that_does_not_exist_is_an_error(tmp_path, monkeypatch):
+    with pytest.raises(data.DataError, match="is not a folder"):
+        data.data_root(str(tmp_path / "nope"))
+    monkeypatch.setenv("TISPH_DATA", str(tmp_path / "nope"))
+    with pytest.raises(data.DataError, match="TISPH_DATA"):
+        data.data_root()
