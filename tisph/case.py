@@ -34,17 +34,26 @@ class Scene:
     box_lo: np.ndarray                  # neighbour-grid box (must contain every particle)
     box_hi: np.ndarray
     fluid_region: callable = None       # x (N,3) -> bool mask of allowed fluid positions (lost check)
-    wall_body: np.ndarray | None = None
+    wall_body: np.ndarray | None = None     # per wall particle: index into ``bodies`` or -1 (fixed)
+    bodies: list = field(default_factory=list)   # tisph.motion.Body (prescribed translations)
     notes: dict = field(default_factory=dict)
 
 
 @dataclass
 class Probe:
-    """A pressure probe (kind 'pressure', Pa): Shepard interpolation of fluid and wall-mapped pressures
-    at ``point``; see :func:`tisph.simulation.probes.sample_pressure`."""
+    """A probe written to probes.csv (see :mod:`tisph.simulation.probes` for what each kind measures).
+
+    kind ``pressure`` (Pa): SPH interpolation of fluid and wall-mapped pressures at ``point``, or the mean
+    over a disk of ``radius`` with unit ``normal`` (a flush-mounted sensor face);
+    kind ``elevation`` (m): free-surface height at (point[0], point[1]), searched over ``z_range``;
+    kind ``velocity`` (m/s): fluid velocity at ``point`` (columns NAME_u, NAME_v, NAME_w).
+    """
     name: str
     point: tuple
     kind: str = "pressure"
+    radius: float = 0.0
+    normal: tuple | None = None
+    z_range: tuple | None = None
 
 
 class Case:
@@ -76,7 +85,7 @@ class ISPHParams:
     A case's ``Params`` subclasses this and changes defaults or adds scene parameters.
     """
     d0: float = 0.01
-    dt: float = 1.0e-3
+    dt: float = 1.0e-3            # s; a case may default to 0 = derived from d0 by its ``auto_dt()``
     t_end: float = 1.0
     rho0: float = 1000.0
     nu: float = 1.0e-6
@@ -89,7 +98,11 @@ class ISPHParams:
     surface_offset: float = 0.5
     pressure_gradient: str = "corrected"
     n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
+    wall_divergence: bool = False # wall particles with their mapped velocity in div(v*) (impermeability)
+    impermeability: float = 1.0      # share of the normal velocity into a wall removed per step (Neumann)
+    clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
     les: bool = False
+    cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5
     output_every: float = 0.0     # snapshot interval (s); 0: none
     probe_every: float = 0.0      # probe interval (s); 0: every step
@@ -105,18 +118,40 @@ class ISPHParams:
                 errs.append(f"{name} = {v} must be a multiple of d0 = {self.d0} and at least {min_cells} d0")
         return errs
 
+    def auto_dt(self) -> float:
+        """The time step a case derives from d0 when ``dt = 0`` (cases that allow it override this)."""
+        raise NotImplementedError
+
+    def effective_dt(self) -> float:
+        return float(self.dt) if self.dt > 0 else float(self.auto_dt())
+
+    def auto_t_end(self) -> float:
+        """The end time a case derives when ``t_end = 0`` (cases that allow it override this)."""
+        raise NotImplementedError
+
+    def effective_t_end(self) -> float:
+        return float(self.t_end) if self.t_end > 0 else float(self.auto_t_end())
+
     def validate(self) -> list:
         from .schemes.config import ISPHConfig
         errs = []
-        if self.t_end <= 0:
+        if self.dt < 0:
+            errs.append(f"dt must be positive (or 0 for the case's automatic step; got {self.dt})")
+        if self.dt == 0 and type(self).auto_dt is ISPHParams.auto_dt:
+            errs.append("dt must be positive (this case has no automatic time step)")
+            return errs
+        if not self.d0 > 0:
+            errs.append(f"d0 must be positive (got {self.d0})")
+            return errs
+        if self.t_end < 0 or self.t_end == 0 and type(self).auto_t_end is ISPHParams.auto_t_end:
             errs.append(f"t_end must be positive (got {self.t_end})")
         if self.n_fs < 0:
             errs.append(f"n_fs must be >= 0 (got {self.n_fs})")
         if self.output_every < 0 or self.probe_every < 0:
             errs.append("output_every and probe_every must be >= 0")
-        cfg = ISPHConfig(d0=self.d0, dt=self.dt, rho0=self.rho0, nu=self.nu, h_factor=self.h_factor,
+        cfg = ISPHConfig(d0=self.d0, dt=self.effective_dt(), rho0=self.rho0, nu=self.nu, h_factor=self.h_factor,
                          alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
-                         wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les,
+                         wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les, cs=self.cs,
                          pressure_gradient=self.pressure_gradient)
         errs += cfg.validate()
         return errs

@@ -146,7 +146,7 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     if not args.quiet:
         print(f"[{case_cls.name}] {sim.ps.n_fluid()} fluid + {sim.ps.n - sim.ps.n_fluid()} wall particles, "
-              f"dt = {params.dt:g} s, t_end = {params.t_end:g} s, KSP {sim.solver.ksp_type}/{sim.solver.pc_type}"
+              f"dt = {sim.cfg.dt:g} s, t_end = {sim.t_end:g} s, KSP {sim.solver.ksp_type}/{sim.solver.pc_type}"
               f" -> {out}", file=sys.stderr, flush=True)
     res = sim.run()
     s = res.summary

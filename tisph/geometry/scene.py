@@ -41,3 +41,22 @@ def solid_scene(solid, d0, h_factor, fill_lo, fill_hi, domain_lo, domain_hi, wet
     sc.notes["wall_band_fraction"] = band.fraction
     sc.notes["n_wall_full_fill"] = band.n_full
     return sc, band
+
+
+def append_body(scene, solid, body, d0, h_factor, lo, hi, wet_box=None):
+    """Add a moving wall body (:class:`tisph.motion.Body`): the wall band of ``solid`` on the lattice of
+    [lo, hi] (within ``wet_box`` if given), tagged with the body's index in ``scene.bodies``. The band is
+    built from this solid alone, so its faces that touch other walls at t = 0 (a gate standing on the
+    floor) get their own normals, which is what they need once they move apart. Returns the band."""
+    thick = band_thickness(d0, h_factor)
+    band = wall_band(solid, d0, np.asarray(lo, float), np.asarray(hi, float), thick, wet_box)
+    if len(band.x) == 0:
+        raise GeometryError(f"body {body.name!r} has no wall particle inside its box")
+    k = len(scene.bodies)
+    old = scene.wall_body if scene.wall_body is not None else -np.ones(len(scene.wall_x), dtype=np.int32)
+    scene.wall_x = np.concatenate([scene.wall_x, band.x])
+    scene.wall_d = np.concatenate([scene.wall_d, band.d])
+    scene.wall_n = np.concatenate([scene.wall_n, band.n])
+    scene.wall_body = np.concatenate([old, np.full(len(band.x), k, dtype=np.int32)])
+    scene.bodies.append(body)
+    return band

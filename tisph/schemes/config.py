@@ -21,7 +21,10 @@ class ISPHConfig:
     n_fs: int | None = None          # free-surface threshold (neighbours incl. self); None: 48/57 of lattice
     surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
     pressure_gradient: str = "corrected"  # corrected (renormalised difference) | symmetric (2.33) / lattice moment
-    les: bool = False                # Smagorinsky LES (2.39)-(2.42); arrives with the dam-break issue
+    wall_divergence: bool = False    # wall particles (mapped velocity) in div(v*): impermeability
+    impermeability: float = 1.0      # share of the normal velocity into a wall removed per step (Neumann)
+    clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
+    les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
     max_neighbors: int | None = None
     courant_max: float = 0.5         # stop the run beyond this Courant number |v|max dt / h
@@ -64,8 +67,8 @@ class ISPHConfig:
             errs.append(f"surface_offset must lie in [0, 1] d0 (got {self.surface_offset})")
         if self.pressure_gradient not in ("symmetric", "corrected"):
             errs.append(f"pressure_gradient must be symmetric or corrected (got {self.pressure_gradient!r})")
-        if self.les:
-            errs.append("les=True is not implemented yet (it arrives with the dam-break issue)")
+        if not 0.0 < self.cs <= 1.0:
+            errs.append(f"cs (Smagorinsky constant) must lie in (0, 1] (got {self.cs})")
         if self.rho0 <= 0 or self.nu < 0:
             errs.append("rho0 must be positive and nu non-negative")
         return errs

@@ -15,13 +15,16 @@ Order of a step (METHOD.md steps 1-9; thesis equation numbers in brackets):
    particle is wet when the kernel weight sum_k V_k W at its marker over fluid plus solid particles is at
    least 0.75 (the air fraction is below 1/4): submerged markers see 1.0 on flat walls, edges and
    corners alike; a marker level with the top fluid layer sees 0.90, the first dry row 0.60;
-4. predictor v* = v^n + dt (nu lap(v) + g) with Morris' Laplacian (2.35) over fluid and wall neighbours;
+4. predictor v* = v^n + dt (nu_e lap(v) + g) with Morris' Laplacian (2.35) over fluid and wall neighbours,
+   nu_e = nu + nu_T with the Smagorinsky eddy viscosity (2.39)-(2.42) when ``les`` is on;
 5. PPE (2.47) lap(p)_i = rho0/dt div(v*)_i + alpha (rho0 - <rho^n>_i)/dt^2, Laplacian (3.15), assembled
    into CSR (count, scan, fill) with rows multiplied by -1 so that the level-0 matrix is symmetric positive
    definite, and solved by PETSc (:class:`tisph.ppe.PressureSolver`);
 6. wall pressure mapping p_j = <p_J> + d_j rho0 f.n_j (3.13);
 7. corrector v^{n+1} = v* - dt/rho0 grad(p) with the symmetric gradient (2.33) over fluid and wall
-   neighbours; positions x^{n+1} = x^n + dt v^{n+1} (2.28)-(2.29).
+   neighbours; positions x^{n+1} = x^n + dt v^{n+1} (2.28)-(2.29);
+8. moving wall bodies (:mod:`tisph.motion`) translate by their prescribed displacement over the step;
+   their velocity and acceleration at t^{n+1/2} enter steps 2 and 5-6.
 
 Which terms carry the wall (the consistency check of METHOD.md step 7)
 -----------------------------------------------------------------------
@@ -69,7 +72,7 @@ class StepFailure(RuntimeError):
 
 @ti.data_oriented
 class ISPHScheme:
-    PHASES = ("neighbors", "predictor", "assemble", "solve", "corrector")
+    PHASES = ("neighbors", "predictor", "assemble", "solve", "corrector", "bodies")
 
     def __init__(self, ps, grid, cfg: ISPHConfig, solver):
         self.ps, self.grid, self.cfg, self.solver = ps, grid, cfg, solver
@@ -80,6 +83,10 @@ class ISPHScheme:
         self.wet = ti.field(dtype=ti.i32, shape=cap)           # WALL: marker inside the fluid
         self.body_v = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)
         self.body_a = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)
+        self.body_dx = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)   # displacement over the step
+        self.nu_t = ti.field(dtype=f, shape=cap)               # Smagorinsky eddy viscosity (LES)
+        self.fw = ti.Vector.field(3, dtype=f, shape=cap)       # WALL: Neumann vector f_J (p_j - p_i = rho0 f.dx)
+        self.bodies = []                                       # tisph.motion.Body, index = ps.body
         self.stats = ti.field(dtype=f, shape=2)                # 0 max speed, 1 NaN count
         # constants frozen into the kernels
         self.h = cfg.h
@@ -93,6 +100,12 @@ class ISPHScheme:
         self.noslip = 1 if cfg.wall_velocity == "no_slip" else 0
         self.lam = lattice_gradient_moment(cfg.h_factor)
         self.corrected_gradient = cfg.pressure_gradient == "corrected"
+        self.les = bool(cfg.les)
+        self.wall_divergence = cfg.wall_divergence
+        self.impermeability = float(cfg.impermeability)
+        self.half_d0 = 0.5 * cfg.d0
+        self.clip_negative = bool(cfg.clip_negative_pressure)
+        self.cs_delta2 = (cfg.cs * cfg.d0) ** 2                # (Cs Delta)^2, Delta = d0 (2.39)
         # CSR buffers (host arrays the kernels fill in place; grown on demand)
         self._alloc_csr(max(1, ps.capacity), max(1, ps.capacity) * 60)
         self.t = 0.0
@@ -167,6 +180,24 @@ class ISPHScheme:
             ab = self.body_a[self.ps.body[j]]
         return ab
 
+    @ti.func
+    def neumann(self, k, j):
+        """Neumann vector f for fluid particle k and wall particle j, p_j = p_k + rho0 f.(x_j - x_k) (3.12):
+        f = g - a_wall, plus the projection's velocity term for a particle moving into the wall,
+        beta max(0, (v_k - v_wall).n_j) / dt n_j (one-sided: fluid may leave a wall; see the module notes)."""
+        f = self.fw[j]
+        if ti.static(self.impermeability > 0.0):
+            nn = self.ps.nw[j]
+            vw = self.body_velocity(j) - 0.5 * self.dt_ * self.body_acceleration(j)
+            un = (self.ps.v[k] - vw).dot(nn)
+            # the particle may approach the wall surface freely down to half a spacing (its lattice
+            # distance); only the normal speed that would take it closer within this step is removed
+            gap = (self.ps.x[j] - self.ps.x[k]).dot(nn) - self.ps.d[j]
+            excess = un - ti.max(gap - self.half_d0, 0.0) / self.dt_
+            if excess > 0.0:
+                f += (self.impermeability * excess / self.dt_) * nn
+        return f
+
     @ti.kernel
     def wall_velocity(self, n: ti.i32):
         h = self.h
@@ -174,6 +205,7 @@ class ISPHScheme:
             if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
                 self.wet[j] = 0
                 self.ps.v[j] = self.body_velocity(j)
+                self.fw[j] = self.g - self.body_acceleration(j)
             elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
                 sw = 0.0
@@ -197,10 +229,30 @@ class ISPHScheme:
                 nn = self.ps.nw[j]
                 rel = vJ - vb
                 tang = rel - rel.dot(nn) * nn
+                self.fw[j] = self.g - self.body_acceleration(j)
                 if ti.static(self.noslip == 1):
                     self.ps.v[j] = vb - tang                          # (3.11)
                 else:
                     self.ps.v[j] = vb + tang                          # (3.10)
+
+    # ------------------------------------------------------------------ step 4a: LES eddy viscosity
+    @ti.kernel
+    def eddy_viscosity(self, n: ti.i32):
+        """Static Smagorinsky nu_T = (Cs d0)^2 |S| (2.39) with the particle strain rate of Violeau and Issa
+        (2.42): |S|_i^2 = -sum_j m_j (rho_i + rho_j)/(rho_i rho_j) |u_ij|^2 x_ij.grad W_ij / (2 (r^2 + eta^2))
+        (rho = rho0); wall neighbours enter with their SGFGP-mapped velocity. For a linear velocity field
+        this sum is G:G (G the velocity gradient), i.e. 2 S:S in pure shear."""
+        h = self.h
+        for i in range(n):
+            s2 = 0.0
+            if self.ps.kind[i] == FLUID:
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    xij = self.ps.x[i] - self.ps.x[j]
+                    r = xij.norm()
+                    uij = self.ps.v[i] - self.ps.v[j]
+                    s2 -= self.ps.m[j] / self.rho0 * uij.dot(uij) * r * cubic_dwdr(r, h) / (r * r + self.eta2)
+            self.nu_t[i] = self.cs_delta2 * ti.sqrt(ti.max(s2, 0.0))
 
     # ------------------------------------------------------------------ step 4: predictor
     @ti.kernel
@@ -211,14 +263,28 @@ class ISPHScheme:
         for i in range(n):
             if self.ps.kind[i] == FLUID:
                 lap = ti.Vector([0.0, 0.0, 0.0])
+                nu_i = nu
+                if ti.static(self.les):
+                    nu_i += self.nu_t[i]
                 for k in range(self.ps.nbr_count[i]):
                     j = self.grid.nbr[i, k]
                     xij = self.ps.x[i] - self.ps.x[j]
                     r = xij.norm()
-                    # Morris (2.35) with rho_i = rho_j = rho0 and nu_i = nu_j = nu
+                    # Morris (2.35) with rho_i = rho_j = rho0; nu_e = nu + nu_T (2.43), a wall particle
+                    # takes the eddy viscosity of the fluid particle it faces
+                    nu_ij = 2.0 * nu
+                    if ti.static(self.les):
+                        nu_ij = 2.0 * nu_i
+                        if self.ps.kind[j] == FLUID:
+                            nu_ij = 2.0 * nu + self.nu_t[i] + self.nu_t[j]
                     F = r * cubic_dwdr(r, h) / (r * r + self.eta2)
-                    lap += self.ps.m[j] * (2.0 * nu / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
+                    lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
                 self.vs[i] = self.ps.v[i] + dt * (lap + self.g)       # (2.26)
+            elif self.ps.kind[i] == WALL:
+                # the wall's own predictor value, consistent with the Neumann term f = g - a_wall: the
+                # projection removes dt (g - a_wall).n at the wall, leaving the wall's velocity at t^{n+1}
+                # (v_j is mapped at t^{n+1/2}, hence the half step of body acceleration)
+                self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.body_acceleration(i))
             else:
                 self.vs[i] = self.ps.v[i]
         for i in range(n):
@@ -226,7 +292,7 @@ class ISPHScheme:
             if self.ps.kind[i] == FLUID:
                 for k in range(self.ps.nbr_count[i]):
                     j = self.grid.nbr[i, k]
-                    if self.ps.kind[j] == FLUID:
+                    if self.ps.kind[j] == FLUID or (ti.static(self.wall_divergence) and self.ps.kind[j] == WALL):
                         xij = self.ps.x[i] - self.ps.x[j]
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
@@ -310,7 +376,7 @@ class ISPHScheme:
                                 pos += 1
                         elif kj == WALL:
                             # SGFGP level 0 with the marker offset: p_j = p_i + rho0 f.(x_j - x_i) (3.12)-(3.17)
-                            fJ = self.g - self.body_acceleration(j)
+                            fJ = self.neumann(i, j)
                             rhs += B * self.rho0 * fJ.dot(-xij)
                             diag += eps * B
                     if pos_diag < 0:
@@ -387,7 +453,7 @@ class ISPHScheme:
                                 pos += 1
                         elif kj == WALL and B > 0.0:
                             # p_j = sum_k w_k (p_k + rho0 f.(x_j - x_k)) / sum_k w_k   (3.13)-(3.14)
-                            fJ = self.g - self.body_acceleration(j)
+                            fJ = self.fw[j]
                             XJ = self.marker(j)
                             sw = 0.0
                             for qq in range(self.ps.nbr_count[j]):
@@ -401,7 +467,7 @@ class ISPHScheme:
                                     if self.ps.kind[k] == FLUID:
                                         w = self.marker_weight(i, j, k, XJ) / sw
                                         if w > 0.0:
-                                            rhs += B * w * self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k])
+                                            rhs += B * w * self.rho0 * self.neumann(k, j).dot(self.ps.x[j] - self.ps.x[k])
                                             if self.ps.surface[k] == 1:
                                                 rhs += B * w * self.ps.p[k]
                                             else:
@@ -412,7 +478,7 @@ class ISPHScheme:
                             else:
                                 # no fluid at the marker: level-0 closure for this pair
                                 diag -= B
-                                rhs += B * self.rho0 * fJ.dot(-xij)
+                                rhs += B * self.rho0 * self.neumann(i, j).dot(-xij)
                     I[pos] = r_i
                     J[pos] = r_i
                     V[pos] = diag
@@ -445,7 +511,10 @@ class ISPHScheme:
     def scatter_solution(self, n: ti.i32, x: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                self.ps.p[i] = x[self.ps.row[i]]
+                pi = x[self.ps.row[i]]
+                if ti.static(self.clip_negative):
+                    pi = ti.max(pi, 0.0)
+                self.ps.p[i] = pi
 
     def assemble(self):
         """Build the CSR arrays of the (sign-flipped) PPE; returns (n_rows, nnz)."""
@@ -480,7 +549,7 @@ class ISPHScheme:
                 self.ps.p[j] = 0.0
             elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
-                fJ = self.g - self.body_acceleration(j)
+                fJ = self.fw[j]
                 sw = 0.0
                 sp = 0.0
                 for q in range(self.ps.nbr_count[j]):          # marker list
@@ -489,7 +558,7 @@ class ISPHScheme:
                         w = cubic_w((XJ - self.ps.x[k]).norm(), h)
                         sw += w
                         # each fluid pressure carried to x_j with the Neumann gradient (3.13)
-                        sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(self.ps.x[j] - self.ps.x[k]))
+                        sp += w * (self.ps.p[k] + self.rho0 * self.neumann(k, j).dot(self.ps.x[j] - self.ps.x[k]))
                 if sw == 0.0:
                     # no fluid at the marker (a crevice narrower than the lattice): carry the fluid
                     # pressures around the wall particle itself, still consistent with (3.12)
@@ -504,7 +573,7 @@ class ISPHScheme:
                                     if r < 2.0 * h:
                                         w = cubic_w(r, h)
                                         sw += w
-                                        sp += w * (self.ps.p[k] + self.rho0 * fJ.dot(xj - self.ps.x[k]))
+                                        sp += w * (self.ps.p[k] + self.rho0 * self.neumann(k, j).dot(xj - self.ps.x[k]))
                 pj = 0.0
                 if sw > 0:
                     pj = sp / sw
@@ -555,8 +624,44 @@ class ISPHScheme:
         self.timers[phase] += time.perf_counter() - t0
         return out
 
+    # ------------------------------------------------------------------ moving bodies
+    @ti.kernel
+    def move_walls(self, n: ti.i32):
+        for j in range(n):
+            b = self.ps.body[j]
+            if self.ps.kind[j] == WALL and b >= 0:
+                self.ps.x[j] += self.body_dx[b]
+
+    def set_bodies(self, bodies):
+        if len(bodies) > MAX_BODIES:
+            raise ValueError(f"at most {MAX_BODIES} moving bodies (got {len(bodies)})")
+        self.bodies = list(bodies)
+        self._set_body_kinematics(0.0)
+
+    def _set_body_kinematics(self, t):
+        """Velocity and acceleration of every body at time t into the kernel fields."""
+        if not self.bodies:
+            return
+        v = np.zeros((MAX_BODIES, 3))
+        a = np.zeros((MAX_BODIES, 3))
+        for b, body in enumerate(self.bodies):
+            _, v[b], a[b] = body.motion.state(t)
+        self.body_v.from_numpy(v)
+        self.body_a.from_numpy(a)
+
+    def _move_bodies(self, t0, t1):
+        if not self.bodies:
+            return
+        dx = np.zeros((MAX_BODIES, 3))
+        for b, body in enumerate(self.bodies):
+            dx[b] = body.motion.displacement(t1) - body.motion.displacement(t0)
+        if np.any(dx):
+            self.body_dx.from_numpy(dx)
+            self.move_walls(self.ps.n)
+
     def prepare(self):
         """Neighbours, density and wall pressure for the initial state (for probes at t = 0)."""
+        self._set_body_kinematics(self.t)
         self.grid.update()
         self.wall_velocity(self.ps.n)
         self.density_and_surface(self.ps.n)
@@ -572,8 +677,13 @@ class ISPHScheme:
             raise StepFailure(f"{self.grid.n_out_of_grid} particles left the domain box at t = {self.t:.6g} s "
                               "(the flow is unstable or the box is too small)")
         t0 = time.perf_counter()
+        # body velocity and acceleration at the middle of the step: the pressure p^{n+1} accelerates the
+        # fluid from v^n to v^{n+1}, so the Neumann term carries the wall acceleration of that interval
+        self._set_body_kinematics(self.t + 0.5 * cfg.dt)
         self.wall_velocity(n)
         self.density_and_surface(n)
+        if self.les:
+            self.eddy_viscosity(n)
         self.predictor(n)
         ti.sync()
         self.timers["predictor"] += time.perf_counter() - t0
@@ -598,6 +708,11 @@ class ISPHScheme:
         self.wall_pressure(n)
         st = self.corrector(n)
         self.timers["corrector"] += time.perf_counter() - t0
+        if self.bodies:
+            t0 = time.perf_counter()
+            self._move_bodies(self.t, self.t + cfg.dt)
+            ti.sync()
+            self.timers["bodies"] += time.perf_counter() - t0
         self.t += cfg.dt
         self.step_count += 1
         self.last_max_speed = float(st[0])

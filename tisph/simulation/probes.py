@@ -1,9 +1,25 @@
-"""Probes sampled into probes.csv.
+"""Probes sampled into probes.csv (SI units): wall pressure sensors, water-level gauges, velocity probes.
 
-Pressure probe: normalised (Shepard) SPH interpolation at the probe point over fluid particles and wall
-particles with their SGFGP-mapped pressure (3.13) (only walls inside some fluid support carry one). On a wall surface this is the wall pressure a sensor
-reads: fluid above and wall particles below carry the same Neumann-consistent field.
+* ``pressure`` (Pa) at a point in the fluid (no ``normal``): normalised (Shepard) SPH interpolation over
+  fluid particles and wall particles with their SGFGP-mapped pressure (3.13) (only walls inside some
+  fluid support carry one).
+  A **wall sensor** (a ``normal`` given: the wall's outward normal seen from the fluid; a point, or a disk of
+  ``radius``) reads the pressure at the wall surface itself with the SGFGP mapping (3.13): the fluid
+  pressures within 2h carried to the sensor point with the Neumann vector f of the nearest wall particle,
+  p(X) = sum_k W_k (p_k + rho0 f.(X - x_k)) / sum_k W_k. Interpolating the wall particles instead would mix
+  in values extrapolated up to 3 layers deep into the wall, which during an impact (large f) overshoots.
+  A disk is averaged over 19 points on a sunflower spiral (equal area per point); a sensor face smaller
+  than the particle spacing is a point.
+* ``elevation`` (m): free-surface height z_s at (x, y): the fluid fraction phi(z) = sum_j V_j W(x - x_j)
+  over fluid particles is sampled every d0/4 along the vertical from ``z_range[0]`` to ``z_range[1]``;
+  z_s is the highest upward crossing of phi = 1/2 (linear between samples), z_range[0] when the column is
+  dry. phi = 1/2 on a flat surface at the particles' top face, and an isolated droplet has phi <= 0.18,
+  so spray above the surface is not read as water. The column name carries the height; a case may report
+  depth h = z_s - z_bed in its metrics.
+* ``velocity`` (m/s): Shepard interpolation of the fluid velocity; three columns NAME_u, NAME_v, NAME_w.
 """
+
+import math
 
 import numpy as np
 import taichi as ti
@@ -12,17 +28,80 @@ from .. import backend
 from ..kernels import cubic_w
 from ..kinds import FLUID, WALL
 
+KINDS = ("pressure", "elevation", "velocity")
+
+
+def disk_points(center, normal, radius, n=19):
+    """n points of equal area on the disk (Vogel's sunflower spiral), centre first."""
+    c = np.asarray(center, float)
+    if radius <= 0:
+        return c[None, :]
+    nn = np.asarray(normal, float)
+    nn = nn / np.linalg.norm(nn)
+    a = np.array([1.0, 0.0, 0.0]) if abs(nn[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(nn, a)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(nn, e1)
+    k = np.arange(n)
+    r = radius * np.sqrt((k + 0.5) / n)
+    th = k * math.pi * (3.0 - math.sqrt(5.0))
+    return c + r[:, None] * (np.cos(th)[:, None] * e1 + np.sin(th)[:, None] * e2)
+
 
 @ti.data_oriented
-class PressureProbes:
-    def __init__(self, ps, grid, h, points):
-        self.ps, self.grid, self.h = ps, grid, float(h)
-        self.n = len(points)
+class ProbeSet:
+    """All probes of a case, sampled by one kernel over their sample points."""
+
+    def __init__(self, ps, grid, h, d0, rho0, probes, scheme=None):
+        self.ps, self.grid, self.h, self.rho0 = ps, grid, float(h), float(rho0)
+        self.scheme = scheme               # its Neumann vector f(k, j) carries pressures to wall sensors
+        self.has_scheme = scheme is not None
+        self.probes = list(probes)
+        pts, self.slices = [], []
+        start = 0
+        for pr in self.probes:
+            if pr.kind not in KINDS:
+                raise ValueError(f"probe {pr.name}: unknown kind {pr.kind!r} (valid: {', '.join(KINDS)})")
+            if pr.kind == "pressure":
+                if pr.radius > 0 and pr.normal is None:
+                    raise ValueError(f"probe {pr.name}: a disk sensor needs its normal")
+                q = disk_points(pr.point, pr.normal, pr.radius)
+            elif pr.kind == "velocity":
+                q = np.asarray(pr.point, float)[None, :]
+            else:
+                if pr.z_range is None:
+                    raise ValueError(f"probe {pr.name}: an elevation gauge needs z_range = (z_bed, z_top)")
+                z0, z1 = (float(v) for v in pr.z_range)
+                if not z1 > z0:
+                    raise ValueError(f"probe {pr.name}: z_range must increase")
+                nz = int(math.ceil((z1 - z0) / (0.25 * d0))) + 1
+                zz = np.linspace(z0, z1, nz)
+                q = np.column_stack([np.full(nz, pr.point[0]), np.full(nz, pr.point[1]), zz])
+            pts.append(q)
+            self.slices.append(slice(start, start + len(q)))
+            start += len(q)
+        self.m = start
         f = backend.float_type()
-        self.pts = ti.Vector.field(3, dtype=f, shape=max(1, self.n))
-        self.val = ti.field(dtype=f, shape=max(1, self.n))
-        if self.n:
-            self.pts.from_numpy(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        self.pts = ti.Vector.field(3, dtype=f, shape=max(1, self.m))
+        self.pval = ti.field(dtype=f, shape=max(1, self.m))
+        self.phi = ti.field(dtype=f, shape=max(1, self.m))
+        self.vel = ti.Vector.field(3, dtype=f, shape=max(1, self.m))
+        self.wallmode = ti.field(dtype=ti.i32, shape=max(1, self.m))
+        wm = np.zeros(max(1, self.m), dtype=np.int32)
+        for pr, sl in zip(self.probes, self.slices):
+            if pr.kind == "pressure" and pr.normal is not None and scheme is not None:
+                wm[sl] = 1
+        self.wallmode.from_numpy(wm)
+        allpts = np.concatenate(pts).astype(np.float64) if pts else np.zeros((0, 3))
+        self.z = allpts[:, 2].copy()
+        if self.m:
+            self.pts.from_numpy(allpts)
+        self.columns = []
+        for pr in self.probes:
+            if pr.kind == "velocity":
+                self.columns += [f"{pr.name}_u", f"{pr.name}_v", f"{pr.name}_w"]
+            else:
+                self.columns.append(pr.name)
 
     @ti.kernel
     def _sample(self, m: ti.i32):
@@ -32,6 +111,9 @@ class PressureProbes:
             c = self.grid.cell_of(xq)
             sw = 0.0
             sp = 0.0
+            swf = 0.0
+            phi = 0.0
+            sv = ti.Vector([0.0, 0.0, 0.0])
             for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
                 for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
                     rng = self.grid.column_range(c, dx, dy)
@@ -43,13 +125,68 @@ class PressureProbes:
                                 w = cubic_w(r, h)
                                 sw += w
                                 sp += w * self.ps.p[k]
-            v = 0.0
-            if sw > 0:
-                v = sp / sw
-            self.val[q] = v
+                                if kk == FLUID:
+                                    swf += w
+                                    sv += w * self.ps.v[k]
+                                    phi += self.ps.m[k] / self.rho0 * w
+            pq = sp / sw if sw > 0 else 0.0
+            if self.wallmode[q] == 1:
+                # a sensor on a wall: fluid pressures carried to the sensor point with the Neumann vector
+                # of the nearest wall particle, p(X) = <p_k + rho0 f.(X - x_k)> (3.13) at the surface itself
+                best = 4.0 * h * h
+                jn = -1
+                for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
+                    for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
+                        rng = self.grid.column_range(c, dx, dy)
+                        for k in range(rng[0], rng[1]):
+                            if self.ps.kind[k] == WALL and self.grid.active[k] == 1:
+                                r2 = (xq - self.ps.x[k]).norm_sqr()
+                                if r2 < best:
+                                    best = r2
+                                    jn = k
+                pq = 0.0
+                if ti.static(self.has_scheme):
+                    if jn >= 0 and swf > 0:
+                        s2 = 0.0
+                        for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
+                            for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
+                                rng = self.grid.column_range(c, dx, dy)
+                                for k in range(rng[0], rng[1]):
+                                    if self.ps.kind[k] == FLUID:
+                                        r = (xq - self.ps.x[k]).norm()
+                                        if r < 2.0 * h:
+                                            fJ = self.scheme.neumann(k, jn)
+                                            s2 += cubic_w(r, h) * (self.ps.p[k] + self.rho0 * fJ.dot(xq - self.ps.x[k]))
+                        pq = s2 / swf
+            self.pval[q] = pq
+            self.vel[q] = sv / swf if swf > 0 else ti.Vector([0.0, 0.0, 0.0])
+            self.phi[q] = phi
 
     def sample(self) -> np.ndarray:
-        if not self.n:
+        """One row of probes.csv (in ``columns`` order)."""
+        if not self.m:
             return np.zeros(0)
-        self._sample(self.n)
-        return self.val.to_numpy()[: self.n].copy()
+        self._sample(self.m)
+        pv, phi, vel = self.pval.to_numpy(), self.phi.to_numpy(), self.vel.to_numpy()
+        row = []
+        for pr, sl in zip(self.probes, self.slices):
+            if pr.kind == "pressure":
+                row.append(float(np.mean(pv[sl])))
+            elif pr.kind == "velocity":
+                row += [float(v) for v in vel[sl][0]]
+            else:
+                row.append(surface_height(self.z[sl], phi[sl]))
+        return np.array(row)
+
+
+def surface_height(z, phi, threshold=0.5):
+    """Highest z where phi falls through ``threshold`` (water below, air above); z[0] when dry."""
+    wet = phi >= threshold
+    if not wet.any():
+        return float(z[0])
+    k = int(np.nonzero(wet)[0][-1])
+    if k == len(z) - 1:
+        return float(z[-1])
+    f0, f1 = phi[k], phi[k + 1]
+    s = (f0 - threshold) / (f0 - f1) if f0 != f1 else 0.0
+    return float(z[k] + s * (z[k + 1] - z[k]))

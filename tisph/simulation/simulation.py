@@ -27,7 +27,7 @@ from ..neighbors import NeighborGrid, NeighborOverflow, default_max_neighbors
 from ..particles import ParticleSet
 from ..schemes import ISPHConfig, ISPHScheme
 from ..schemes.isph import StepFailure
-from .probes import PressureProbes
+from .probes import ProbeSet
 
 
 @dataclass
@@ -50,6 +50,8 @@ class RunResult:
 def isph_config_from(params) -> ISPHConfig:
     names = ISPHConfig.__dataclass_fields__.keys()
     kw = {k: getattr(params, k) for k in names if hasattr(params, k)}
+    if hasattr(params, "effective_dt"):
+        kw["dt"] = params.effective_dt()
     if not kw.get("n_fs"):
         kw["n_fs"] = None
     if "probe_every" in kw:
@@ -68,7 +70,7 @@ class Simulation:
         self.threads = threads
         p = self.params
         self.cfg = isph_config_from(p)
-        self.t_end = float(p.t_end)
+        self.t_end = float(p.effective_t_end() if hasattr(p, "effective_t_end") else p.t_end)
         self.output_every = float(output_every if output_every is not None else getattr(p, "output_every", 0.0))
         self.probe_every = float(probe_every if probe_every is not None else getattr(p, "probe_every", 0.0))
         if self.probe_every <= 0:
@@ -88,25 +90,48 @@ class Simulation:
                 b = self.ps.body.to_numpy()
                 b[nf:nf + nw] = sc.wall_body
                 self.ps.body.from_numpy(b)
+        box_lo, box_hi = self._grid_box(sc)
         margin = 2.0 * cfg.support
-        self.grid = NeighborGrid(self.ps, np.asarray(sc.box_lo) - margin, np.asarray(sc.box_hi) + margin,
+        self.grid = NeighborGrid(self.ps, box_lo - margin, box_hi + margin,
                                  cfg.support, cfg.max_neighbors or default_max_neighbors(cfg.h_factor))
         defaults = dict(ksp_type="cg", pc_type="jacobi") if cfg.sgfgp_level == 0 else \
             dict(ksp_type="bcgs", pc_type="ilu")
         defaults.update(solver_defaults or {})
         self.solver = PressureSolver(**defaults)
         self.scheme = ISPHScheme(self.ps, self.grid, cfg, self.solver)
+        if sc.bodies:
+            self.scheme.set_bodies(sc.bodies)
         probes = case.probes()
-        self.probe_names = [pr.name for pr in probes]
-        self.pressure_probes = PressureProbes(self.ps, self.grid, cfg.h, [pr.point for pr in probes])
+        self.probe_set = ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, probes, scheme=self.scheme)
+        self.probe_names = self.probe_set.columns
         self.probe_t = []
         self.probe_rows = []
         self.snapshots = SnapshotWriter(os.path.join(out_dir, "snapshots")) if self.output_every > 0 else None
 
+    def _grid_box(self, sc):
+        """The scene box, grown to hold every moving body over [0, t_end]."""
+        lo, hi = np.asarray(sc.box_lo, float).copy(), np.asarray(sc.box_hi, float).copy()
+        if sc.bodies:
+            if sc.wall_body is None or len(sc.wall_body) != len(sc.wall_x):
+                raise ValueError("a scene with moving bodies needs wall_body (one body index per wall particle)")
+            wb = np.asarray(sc.wall_body)
+            if wb.max() >= len(sc.bodies):
+                raise ValueError(f"wall_body refers to body {wb.max()} but the scene has {len(sc.bodies)} bodies")
+            for b, body in enumerate(sc.bodies):
+                sel = wb == b
+                if not sel.any():
+                    continue
+                dlo, dhi = body.motion.extent(0.0, self.t_end)
+                xb = sc.wall_x[sel]
+                lo = np.minimum(lo, xb.min(axis=0) + dlo)
+                hi = np.maximum(hi, xb.max(axis=0) + dhi)
+        return lo, hi
+
     # ---------------------------------------------------------------- callbacks
     def _sample_probes(self):
+        row = self.probe_set.sample()
         self.probe_t.append(self.scheme.t)
-        self.probe_rows.append(self.pressure_probes.sample())
+        self.probe_rows.append(row)
 
     def _snapshot(self):
         self.snapshots.write(self.scheme.t, self.ps.to_numpy(), self.ps.n)
@@ -205,6 +230,7 @@ class Simulation:
             "fluid_particle_steps_per_s": float(fluid.sum() * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
             "memory_bytes_per_particle": self._memory_per_particle(n),
             "n_lost": int(n_lost),
+            "bodies": [{"name": b.name, "motion": b.motion.describe()} for b in self.scene.bodies],
             "metrics": {},
         }
         if reason:

@@ -1,0 +1,113 @@
+"""Moving-wall kinematics, probes (gauge height, wall sensor, velocity) and the Smagorinsky eddy viscosity."""
+import math
+
+import numpy as np
+import pytest
+
+from cases.hydrostatic import Hydrostatic
+from tests.helpers import make_sim
+from tisph.case import Probe
+from tisph.motion import Linear, Sinusoidal, Tabulated
+from tisph.simulation.probes import ProbeSet, disk_points, surface_height
+
+pytestmark = pytest.mark.unit
+
+
+def _fd(m, t, e=1e-6):
+    return (m.displacement(t + e) - m.displacement(t - e)) / (2 * e)
+
+
+@pytest.mark.parametrize("motion", [Linear((0, 0, 3.46), 0.0, 0.2), Linear((1.0, 0, 0), 0.1, 0.5, ramp=0.05),
+                                    Sinusoidal(1.57, math.pi, 0.4 * math.pi, (1, 0, 0))])
+def test_motion_velocity_is_the_derivative_of_displacement(motion):
+    for t in (0.03, 0.12, 0.13, 0.31, 0.47, 0.8):
+        d, v, a = motion.state(t)
+        assert np.allclose(_fd(motion, t), v, atol=1e-6)
+        dv = (motion.state(t + 1e-6)[1] - motion.state(t - 1e-6)[1]) / 2e-6
+        assert np.allclose(dv, a, atol=1e-4)
+
+
+def test_linear_motion_travel_and_stop():
+    m = Linear((0, 0, 2.0), 0.0, 0.3, ramp=0.1)
+    assert np.allclose(m.displacement(1.0), [0, 0, 2.0 * (0.3 - 0.1)])     # trapezoid area
+    assert np.allclose(m.state(1.0)[1], 0.0)
+    lo, hi = m.extent(0.0, 1.0)
+    assert hi[2] == pytest.approx(0.4) and lo[2] == 0.0
+    with pytest.raises(ValueError):
+        Linear((1, 0, 0), 0.0, 0.1, ramp=0.06)
+
+
+def test_tabulated_motion_reproduces_a_polynomial():
+    t = np.linspace(0, 1, 41)
+    x = np.column_stack([t ** 3, 0 * t, 0 * t])
+    m = Tabulated(t, x)
+    d, v, a = m.state(0.5)
+    assert d[0] == pytest.approx(0.125, abs=1e-4) and v[0] == pytest.approx(0.75, abs=2e-3)
+
+
+def test_disk_points_lie_on_the_disk_with_equal_area():
+    p = disk_points((1, 2, 3), (1, 0, 0), 0.01)
+    assert len(p) == 19 and np.allclose(p[:, 0], 1.0)
+    r = np.linalg.norm(p[:, 1:] - [2, 3], axis=1)
+    assert r.max() <= 0.01 + 1e-12
+    # equal area: the mean of r^2 over the disk is R^2 / 2
+    assert np.mean(r ** 2) == pytest.approx(0.5 * 0.01 ** 2, rel=0.03)
+
+
+def test_surface_height_interpolates_the_half_crossing():
+    z = np.linspace(0, 1, 11)
+    phi = np.clip(1.0 - (z - 0.3) / 0.2, 0, 1)           # 1 below 0.3, 0 above 0.5: crossing at 0.4
+    assert surface_height(z, phi) == pytest.approx(0.4)
+    assert surface_height(z, np.zeros_like(z)) == 0.0
+
+
+@pytest.fixture(scope="module")
+def tank(tmp_path_factory):
+    sim = make_sim(Hydrostatic, str(tmp_path_factory.mktemp("probes")), d0=0.02, alpha=0.0)
+    sim.scheme.prepare()
+    sim.scheme.step()
+    return sim
+
+
+def test_gauge_reads_the_still_water_level(tank):
+    """Fluid fills z in [0, H] (particle faces); the phi = 1/2 crossing is the surface within d0/4."""
+    p = tank.params
+    ps = ProbeSet(tank.ps, tank.grid, tank.cfg.h, p.d0, p.rho0,
+                  [Probe("g", (p.L / 2, p.W / 2, 0.0), "elevation", z_range=(0.0, 0.3)),
+                   Probe("u", (p.L / 2, p.W / 2, 0.1), "velocity")], scheme=tank.scheme)
+    row = ps.sample()
+    assert ps.columns == ["g", "u_u", "u_v", "u_w"]
+    assert row[0] == pytest.approx(p.H, abs=0.25 * p.d0)
+    assert np.all(np.abs(row[1:]) < 1e-3)
+
+
+def test_wall_sensor_reads_hydrostatic_pressure_at_the_floor(tank):
+    p = tank.params
+    ps = ProbeSet(tank.ps, tank.grid, tank.cfg.h, p.d0, p.rho0,
+                  [Probe("s", (p.L / 2, p.W / 2, 0.0), "pressure", radius=0.005, normal=(0, 0, -1)),
+                   Probe("wall_side", (0.0, p.W / 2, 0.1), "pressure", normal=(-1, 0, 0))], scheme=tank.scheme)
+    s, side = ps.sample()
+    rg = p.rho0 * p.g
+    assert s == pytest.approx(rg * p.H, rel=0.01)
+    assert side == pytest.approx(rg * (p.H - 0.1), rel=0.02)
+
+
+def test_smagorinsky_viscosity_of_a_shear_flow(tmp_path):
+    """u = (gamma z, 0, 0): the particle strain rate (2.42) is gamma in the interior, nu_T = (Cs d0)^2 gamma."""
+    sim = make_sim(Hydrostatic, str(tmp_path), d0=0.02, les=True)
+    sch = sim.scheme
+    sch.prepare()
+    gamma = 3.0
+    c = sim.ps.to_numpy()
+    n = sim.ps.n
+    v = c["v"]
+    v[:n, 0] = np.where(c["kind"][:n] == 0, gamma * c["x"][:n, 2], 0.0)
+    sim.ps.v.from_numpy(v)
+    sch.eddy_viscosity(n)
+    nut = sch.nu_t.to_numpy()[:n]
+    x = c["x"][:n]
+    p = sim.params
+    interior = (c["kind"][:n] == 0) & np.all(np.abs(x - [p.L / 2, p.W / 2, p.H / 2]) < [0.05, 0.05, 0.05], axis=1)
+    assert interior.sum() > 8
+    expect = (0.2 * p.d0) ** 2 * gamma
+    assert np.allclose(nut[interior], expect, rtol=0.03)
