@@ -100,6 +100,11 @@ class DamBreakLobovsky(Case):
         sc, self.band = solid_scene(tank, p.d0, p.h_factor, (0, y0, 0), (p.column, y1, p.H),
                                     (-t, y0 - t, -t), (p.L + t, y1 + t, p.tank_height),
                                     wet_box=((0, y0, 0), (p.L, y1, p.tank_height)))
+        # the tank is open: a jet may rise above its walls and fall back, it is lost only when it leaves
+        # the tank's footprint; the neighbour grid reaches 1 m above the walls
+        sc.box_hi = np.array([p.L + t, y1 + t, p.tank_height + 1.0])
+        sc.fluid_region = lambda x: ((x[:, 0] >= 0) & (x[:, 0] <= p.L) & (x[:, 1] >= y0) & (x[:, 1] <= y1)
+                                     & (x[:, 2] >= 0))
         tg = p.gate_thickness or t
         top = p.H + max(0.1, 3 * p.d0)
         gate = Box((p.column, y0 - 1.0, 0.0), (p.column + tg, y1 + 1.0, top))   # side faces outside the tank

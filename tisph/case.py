@@ -99,8 +99,9 @@ class ISPHParams:
     pressure_gradient: str = "corrected"
     n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
     wall_divergence: bool = False # wall particles with their mapped velocity in div(v*) (impermeability)
-    impermeability: float = 1.0      # share of the normal velocity into a wall removed per step (Neumann)
+    impermeability: float = 0.0      # share of the normal velocity into a wall removed per step (Neumann)
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
+    wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it
     les: bool = False
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5

@@ -22,8 +22,9 @@ class ISPHConfig:
     surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
     pressure_gradient: str = "corrected"  # corrected (renormalised difference) | symmetric (2.33) / lattice moment
     wall_divergence: bool = False    # wall particles (mapped velocity) in div(v*): impermeability
-    impermeability: float = 1.0      # share of the normal velocity into a wall removed per step (Neumann)
+    impermeability: float = 0.0      # share of the normal velocity into a wall removed per step (Neumann)
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
+    wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
     max_neighbors: int | None = None

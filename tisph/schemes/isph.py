@@ -41,6 +41,22 @@ an exact discrete solution (the Laplacian of a linear field vanishes on the latt
 ``tests/unit/test_ppe.py`` checks row by row. The optional safety term epsilon A_ij per wall neighbour
 on the diagonal (the thesis' epsilon) is a leak toward p = 0 (README has the measured sweep).
 
+Moving fluid next to a wall: the projection's velocity term
+----------------------------------------------------------
+The thesis' Neumann vector f = g - a_wall (3.6) assumes the fluid already moves with the wall. With only
+that (and the divergence over fluid neighbours) nothing in the PPE sees a particle drifting *into* a wall,
+and the relaxed density term is too weak to push it back at coarse d0 (measured in the dam break at
+d0 = 0.02: the bottom layer sank at 0.1-0.15 m/s and left through the floor at t = 0.1 s). Counting wall
+particles in div(v*) instead does not help at level 0, because the closure ties p_j to p_i. So the pair
+closure adds the deceleration that stops particle i before it comes closer than d0/4 to the wall surface:
+f_ij = g - a_wall + beta min(u_n/dt, u_n^2 / (2 (gap_i - d0/4))) n_j for u_n = (v_i - v_wall).n_j > 0
+(``impermeability`` = beta, default 1; 0 restores the thesis). It vanishes for fluid at rest or moving
+away from the wall, so hydrostatics are unchanged, and it gives an impact pressure of order rho u_n^2
+rather than the rho u_n d0/dt of removing the whole normal speed in one step. The corrector uses the same
+pair closure for the wall neighbours of level-0 rows and of Dirichlet (surface) rows, so that the pressure
+gradient is the one the PPE row assumed; rows of levels 1/2 use the mapped wall pressure (3.13), as their
+PPE does.
+
 Free-surface Dirichlet value
 ----------------------------
 Setting p = 0 at surface-particle *centres* puts the free surface d0/2 too low and costs rho0 g d0/2 everywhere
@@ -103,7 +119,8 @@ class ISPHScheme:
         self.les = bool(cfg.les)
         self.wall_divergence = cfg.wall_divergence
         self.impermeability = float(cfg.impermeability)
-        self.half_d0 = 0.5 * cfg.d0
+        self.quarter_d0 = 0.25 * cfg.d0
+        self.wall_guard = bool(cfg.wall_guard)
         self.clip_negative = bool(cfg.clip_negative_pressure)
         self.cs_delta2 = (cfg.cs * cfg.d0) ** 2                # (Cs Delta)^2, Delta = d0 (2.39)
         # CSR buffers (host arrays the kernels fill in place; grown on demand)
@@ -190,12 +207,14 @@ class ISPHScheme:
             nn = self.ps.nw[j]
             vw = self.body_velocity(j) - 0.5 * self.dt_ * self.body_acceleration(j)
             un = (self.ps.v[k] - vw).dot(nn)
-            # the particle may approach the wall surface freely down to half a spacing (its lattice
-            # distance); only the normal speed that would take it closer within this step is removed
-            gap = (self.ps.x[j] - self.ps.x[k]).dot(nn) - self.ps.d[j]
-            excess = un - ti.max(gap - self.half_d0, 0.0) / self.dt_
-            if excess > 0.0:
-                f += (self.impermeability * excess / self.dt_) * nn
+            # the smallest steady deceleration that stops the particle before it comes closer than d0/4 to
+            # the wall surface (a rest lattice sits at d0/2), un^2 / (2 (gap - d0/4)), and never more than
+            # the whole normal speed in one step
+            if un > 0.0:
+                gap = (self.ps.x[j] - self.ps.x[k]).dot(nn) - self.ps.d[j]
+                room = ti.max(gap - self.quarter_d0, 1e-6 * self.quarter_d0)
+                acc = ti.min(un / self.dt_, 0.5 * un * un / room)
+                f += (self.impermeability * acc) * nn
         return f
 
     @ti.kernel
@@ -453,7 +472,6 @@ class ISPHScheme:
                                 pos += 1
                         elif kj == WALL and B > 0.0:
                             # p_j = sum_k w_k (p_k + rho0 f.(x_j - x_k)) / sum_k w_k   (3.13)-(3.14)
-                            fJ = self.fw[j]
                             XJ = self.marker(j)
                             sw = 0.0
                             for qq in range(self.ps.nbr_count[j]):
@@ -549,7 +567,6 @@ class ISPHScheme:
                 self.ps.p[j] = 0.0
             elif self.ps.kind[j] == WALL:
                 XJ = self.marker(j)
-                fJ = self.fw[j]
                 sw = 0.0
                 sp = 0.0
                 for q in range(self.ps.nbr_count[j]):          # marker list
@@ -597,15 +614,35 @@ class ISPHScheme:
                     r = xij.norm()
                     gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
                     V = self.ps.m[j] / self.rho0
-                    gsym += V * (self.ps.p[i] + self.ps.p[j]) * gradW          # (2.33), rho = rho0
+                    pj = self.ps.p[j]
+                    if self.ps.kind[j] == WALL:
+                        # the wall pressure this pair's PPE row used: the level-0 closure (all rows at
+                        # level 0; Dirichlet rows at every level, whose particles have no PPE row)
+                        if ti.static(self.cfg.sgfgp_level == 0) or self.ps.surface[i] == 1:
+                            pj = self.ps.p[i] + self.rho0 * self.neumann(i, j).dot(-xij)
+                    gsym += V * (self.ps.p[i] + pj) * gradW                    # (2.33), rho = rho0
                     if ti.static(self.corrected_gradient):
-                        gdif += V * (self.ps.p[j] - self.ps.p[i]) * gradW
+                        gdif += V * (pj - self.ps.p[i]) * gradW
                         M += V * (-xij).outer_product(gradW)
                 grad = gsym / self.lam
                 if ti.static(self.corrected_gradient):
                     if ti.abs(M.determinant()) > 0.1:
                         grad = M.inverse().transpose() @ gdif
                 vnew = self.vs[i] - dt / self.rho0 * grad                      # (2.28)
+                if ti.static(self.wall_guard):
+                    # kinematic non-penetration guard: the normal speed toward each wall neighbour's
+                    # surface is limited so that the particle stays at least d0/4 off it after this step
+                    for k in range(self.ps.nbr_count[i]):
+                        j = self.grid.nbr[i, k]
+                        if self.ps.kind[j] == WALL:
+                            nn = self.ps.nw[j]
+                            vw = self.body_velocity(j) + 0.5 * dt * self.body_acceleration(j)
+                            un = (vnew - vw).dot(nn)
+                            if un > 0.0:
+                                gap = (self.ps.x[j] - self.ps.x[i]).dot(nn) - self.ps.d[j]
+                                lim = ti.max(gap - self.quarter_d0, 0.0) / dt
+                                if un > lim:
+                                    vnew -= (un - lim) * nn
                 self.ps.a[i] = (vnew - self.ps.v[i]) / dt
                 self.ps.v[i] = vnew
                 self.ps.x[i] += dt * vnew                                      # (2.29)

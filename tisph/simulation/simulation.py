@@ -236,7 +236,8 @@ class Simulation:
         if reason:
             summary["reason"] = reason
         probe_t = np.array(self.probe_t)
-        vals = np.array(self.probe_rows).reshape(len(self.probe_t), -1) if self.probe_rows else np.zeros((0, 0))
+        vals = np.array(self.probe_rows).reshape(len(self.probe_t), -1) if self.probe_rows else \
+            np.zeros((0, len(self.probe_names)))
         probe_values = {name: vals[:, i] for i, name in enumerate(self.probe_names)}
         self._write_probes(probe_t, probe_values)
         res = RunResult(self.case, self.params, {k: v[:n] for k, v in cols.items()}, n, probe_t, probe_values,

@@ -1,0 +1,147 @@
+"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); ~15 min at d0 = 0.01.
+
+The bunny (``stanford_bunny/bun_zipper.ply`` through the data registry, z-up, holes closed) stands on the
+floor of a 0.3 x 0.3 m tank. Above it a 0.20 m deep layer of water rests on two horizontal gate plates
+(moving wall bodies) that slide apart along x at constant speed and leave through the end walls; the water
+falls onto the bunny and settles. The pressure at six points on the bunny's surface, averaged over the last
+``average_window`` seconds, is compared with hydrostatics under the settled free surface (measured by four
+water-level gauges): ``p_points_max_rel_error``. ``n_penetrated`` counts fluid particles inside the bunny
+or the tank walls at the end. Snapshots for ParaView every ``output_every`` s (default 0.05 s).
+Stanford 3D Scanning Repository; thesis Figs. 3.21-3.25.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tisph.case import CaseError, ISPHParams, Probe
+from tisph.geometry import Box, Container
+from tisph.geometry.scene import append_body, band_thickness, solid_scene
+from tisph.motion import Body, Linear
+
+from cases.bunny_static import POINT_DIRECTIONS, BunnyStatic
+from cases.bunny_static import Params as _StaticParams
+
+
+@dataclass
+class Params(ISPHParams):
+    d0: float = 0.01
+    t_end: float = 3.0
+    alpha: float = 0.01
+    output_every: float = 0.05
+    L: float = 0.3
+    W: float = 0.3
+    H: float = 0.2                  # depth of the water held above the gates
+    gate_z: float = 0.2             # height of the gates' upper face above the floor
+    gate_speed: float = 1.0         # m/s, each gate outward along x
+    freeboard: float = 0.05
+    average_window: float = 0.5     # s, the pressure averaging window at the end of the run
+    mesh: str = "bun_zipper.ply"
+    scale: float = 1.0
+    data_dir: str = ""
+
+    def validate(self):
+        errs = super().validate() + self.lattice_errors(("L", "W", "H", "gate_z"), 8)
+        if self.gate_speed <= 0:
+            errs.append("gate_speed must be positive")
+        if not 0 < self.average_window < self.t_end:
+            errs.append("average_window must lie between 0 and t_end")
+        if self.scale <= 0:
+            errs.append("scale must be positive")
+        return errs
+
+
+class BunnyGates(BunnyStatic):
+    name = "bunny_gates"
+    Params = Params
+
+    def build(self):
+        p = self.params
+        sp = _StaticParams(d0=p.d0, L=p.L, W=p.W, H=p.gate_z, mesh=p.mesh, scale=p.scale, data_dir=p.data_dir)
+        m, path = BunnyStatic(sp)._mesh()
+        self.mesh, self.mesh_path = m, path
+        lo, hi = m.bounds()
+        t = band_thickness(p.d0, p.h_factor)
+        if hi[2] > p.gate_z - t - p.d0:
+            raise CaseError("the bunny reaches the gates; raise gate_z or lower scale")
+        top = p.gate_z + p.H + p.freeboard
+        tank = Container((0, 0, 0), (p.L, p.W, top)) | m
+        # water above the gates only: the fill box starts on the gates' upper face
+        sc, band = solid_scene(tank, p.d0, p.h_factor, (0, 0, p.gate_z), (p.L, p.W, p.gate_z + p.H),
+                               (-t, -t, -t), (p.L + t, p.W + t, top), wet_box=((0, 0, 0), (p.L, p.W, top)))
+        self.band = band
+        self.n_removed = sc.notes["n_fluid_enclosed_removed"]
+        travel = p.L / 2 + t                       # each gate leaves the tank through its end wall
+        for name, x0, x1, sgn in (("gate_left", 0.0, p.L / 2, -1.0), ("gate_right", p.L / 2, p.L, 1.0)):
+            # a slab longer than the tank along y so that only its upper, lower and inner faces are wetted
+            slab = Box((x0 - (1.0 if sgn < 0 else 0.0), -1.0, p.gate_z - t),
+                       (x1 + (1.0 if sgn > 0 else 0.0), p.W + 1.0, p.gate_z))
+            mot = Linear((sgn * p.gate_speed, 0.0, 0.0), 0.0, travel / p.gate_speed)
+            append_body(sc, slab, Body(name, mot), p.d0, p.h_factor, (x0, 0.0, p.gate_z - t), (x1, p.W, p.gate_z))
+        self.top = top
+        ctr = 0.5 * (lo + hi)
+        pts = {}
+        for name, u in POINT_DIRECTIONS.items():
+            u = np.asarray(u, float) / np.linalg.norm(u)
+            m.near = np.inf
+            _, c = m.sdf_closest((ctr + 0.3 * u)[None, :])
+            m.near = None
+            pts[name] = c[0]
+        self.points = pts
+        return sc
+
+    def probes(self):
+        p = self.params
+        out = [Probe(f"p_{k}", tuple(v)) for k, v in self.points.items()]
+        for i, (x, y) in enumerate(((0.05, 0.05), (p.L - 0.05, 0.05), (0.05, p.W - 0.05), (p.L - 0.05, p.W - 0.05))):
+            out.append(Probe(f"level{i + 1}", (x, y, 0.0), "elevation", z_range=(0.0, self.top)))
+        return out
+
+    def metrics(self, run):
+        p = self.params
+        t = run.probe_t
+        last = (t >= t[-1] - p.average_window - 1e-12) & (t > 0)
+        level = float(np.mean([np.mean(run.probe_values[f"level{i}"][last]) for i in range(1, 5)]))
+        errs = {}
+        for k, v in self.points.items():
+            pth = p.rho0 * p.g * (level - v[2])
+            errs[k] = abs(float(np.mean(run.probe_values[f"p_{k}"][last])) - pth) / pth
+        c = run.cols
+        fl = run.fluid_mask()
+        x = c["x"][fl]
+        inside = (self.mesh.sdf(x) < -1e-3 * p.d0) | (x[:, 2] < 0) | np.any((x[:, :2] < 0) | (x[:, :2] > [p.L, p.W]), axis=1)
+        out = {"p_points_max_rel_error": max(errs.values()), "n_penetrated": int(inside.sum()),
+               "settled_level": level, "max_speed": float(np.linalg.norm(c["v"][fl], axis=1).max()),
+               "wall_band_fraction": float(self.band.fraction)}
+        out.update({f"p_{k}_rel_error": v for k, v in errs.items()})
+        return out
+
+    def plots(self, run, plot_dir):
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        p = self.params
+        t = run.probe_t
+        last = (t >= t[-1] - p.average_window - 1e-12) & (t > 0)
+        level = float(np.mean([np.mean(run.probe_values[f"level{i}"][last]) for i in range(1, 5)]))
+        fig, axs = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+        for k, v in self.points.items():
+            axs[0].plot(t, run.probe_values[f"p_{k}"], lw=0.8, label=k)
+            axs[0].axhline(p.rho0 * p.g * (level - v[2]), color="0.5", lw=0.5, ls="--")
+        axs[0].set_ylabel("p (Pa)")
+        axs[0].set_title("bunny surface points (dashed: hydrostatic under the settled level)")
+        axs[0].legend(fontsize=7, ncol=3)
+        for i in range(1, 5):
+            axs[1].plot(t, run.probe_values[f"level{i}"], lw=0.8, label=f"level{i}")
+        axs[1].set_ylabel("free surface z (m)")
+        axs[1].set_xlabel("t (s)")
+        axs[1].legend(fontsize=7)
+        fig.tight_layout()
+        path = f"{plot_dir}/bunny_gates.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return [path]
+
+
+CASE = BunnyGates

@@ -1,0 +1,61 @@
+"""Dam break with a moving gate, coarse and short: the scene, the gate motion, probes and the dt guard."""
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from cases.dambreak_lobovsky import DamBreakLobovsky
+from tests.helpers import make_sim
+
+pytestmark = pytest.mark.regression
+
+
+def test_scene_gate_and_probes(tmp_out):
+    sim = make_sim(DamBreakLobovsky, tmp_out, d0=0.02, t_end=0.06)
+    p = sim.params
+    c0 = sim.ps.to_numpy()
+    n = sim.ps.n
+    gate = c0["body"][:n] == 0
+    assert gate.sum() > 0 and np.all(c0["kind"][:n][gate] == 1)
+    z0 = c0["x"][:n][gate][:, 2].copy()
+    pid0 = c0["pid"][:n][gate]
+    res = sim.run()
+    assert res.summary["status"] == "ok"
+    assert res.summary["bodies"][0]["name"] == "gate"
+    c = res.cols
+    g = c["body"] == 0
+    order0 = np.argsort(pid0)
+    order1 = np.argsort(c["pid"][g])
+    lift = c["x"][g][order1][:, 2] - z0[order0]
+    # the gate rose at the thesis' median speed for every one of its particles
+    assert np.allclose(lift, 3.46 * res.summary["t_end"], atol=1e-9)
+    assert list(res.probe_values) == ["sensor1", "sensor2", "sensor2L", "sensor3", "sensor4", "H1", "H2", "H3", "H4"]
+    # H1 sits in the still column; the other gauges are dry; sensors are dry before the front arrives
+    assert res.probe_values["H1"][0] == pytest.approx(p.H, abs=0.25 * p.d0)
+    assert np.all(res.probe_values["H3"] == 0.0)
+    assert np.all(res.probe_values["sensor1"] == 0.0)
+    m = res.summary["metrics"]
+    assert m["fluid_volume_ratio"] == pytest.approx(7 / 7.5)     # 7 rows fit across 0.15 m at d0 = 0.02
+    assert m["n_penetrated"] == 0 and m["n_lost"] == 0
+
+
+def test_time_step_beyond_the_stable_range_stops_with_the_courant_reason(tmp_out):
+    sim = make_sim(DamBreakLobovsky, tmp_out, d0=0.02, dt=0.02, t_end=0.6)
+    res = sim.run()
+    with open(os.path.join(tmp_out, "summary.json")) as fh:
+        s = json.load(fh)
+    assert s["status"] == "failed"
+    assert s["reason"].startswith("time step too large (Courant")
+    assert res.summary["steps"] < 30
+    with open(os.path.join(tmp_out, "probes.csv")) as fh:
+        body = fh.read()
+    assert "nan" not in body.lower()
+
+
+def test_auto_time_step_and_end_time():
+    p = DamBreakLobovsky.Params(d0=0.015)
+    assert p.effective_dt() == pytest.approx(1.5e-3)
+    assert p.effective_t_end() == pytest.approx(7.0 / math.sqrt(9.81 / 0.3))
+    assert any("gate_speed" in e for e in DamBreakLobovsky.Params(H=0.45).validate())

@@ -1,0 +1,52 @@
+"""Issue acceptance and stability for the Lobovsky dam break and the long hydrostatic run (slow: make validation).
+
+* the dam break runs to t* = 7 at d0 = 0.02 and 0.01 with no NaN and no lost or penetrated particle;
+* at d0 = 0.01: |impact_t_error| <= 0.15, sensor2_peak in [1.4, 2.6], sensor2_band_rmse <= 0.25;
+* a 10 s hydrostatic run stays at rest: max_speed < 0.02 m/s, bottom pressure error < 1 %.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+pytestmark = pytest.mark.validation
+
+
+def _run(tmp_path, case, *args):
+    out = tmp_path / case
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "run.py"), case, "--out", str(out), "--quiet",
+                        *args], capture_output=True, text=True, cwd=ROOT)
+    with open(out / "summary.json") as fh:
+        s = json.load(fh)
+    assert r.returncode == 0, (s.get("reason"), r.stderr[-2000:])
+    return s
+
+
+def _finite(path):
+    with open(path) as fh:
+        return "nan" not in fh.read().lower()
+
+
+@pytest.mark.parametrize("d0", [0.02, 0.01])
+def test_dambreak_runs_to_t7_without_loss(tmp_path, d0):
+    s = _run(tmp_path, "dambreak_lobovsky", "--d0", str(d0))
+    m = s["metrics"]
+    assert m["t_star_end"] >= 7.0 - 1e-6
+    assert m["n_lost"] == 0 and m["n_penetrated"] == 0
+    assert _finite(tmp_path / "dambreak_lobovsky" / "probes.csv")
+    if d0 == 0.01:
+        assert abs(m["impact_t_error"]) <= 0.15
+        assert 1.4 <= m["sensor2_peak"] <= 2.6
+        assert m["sensor2_band_rmse"] <= 0.25
+
+
+def test_hydrostatic_stays_at_rest_for_10_s(tmp_path):
+    s = _run(tmp_path, "hydrostatic", "--d0", "0.02", "--t-end", "10")
+    m = s["metrics"]
+    assert m["max_speed"] < 0.02
+    assert m["p_bottom_rel_error"] < 0.01
+    assert m["n_lost"] == 0
