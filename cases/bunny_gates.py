@@ -33,7 +33,7 @@ class Params(ISPHParams):
     L: float = 0.3
     W: float = 0.3
     H: float = 0.2                  # depth of the water held above the gates
-    gate_z: float = 0.2             # height of the gates' upper face above the floor
+    gate_z: float = 0.24            # height of the gates' upper face above the floor
     gate_speed: float = 1.0         # m/s, each gate outward along x
     freeboard: float = 0.05
     average_window: float = 0.5     # s, the pressure averaging window at the end of the run

@@ -38,17 +38,18 @@ GAUGE_FILES = {"H1": ["H1_2"], "H2": ["H2_3", "H2_4"], "H3": ["H3_3", "H3_4"], "
 @dataclass
 class Params(ISPHParams):
     d0: float = 0.01
-    dt: float = 0.0              # 0: 0.1 s/m x d0 (thesis: 2e-4 s at d0 = 0.002)
+    dt: float = 0.0              # 0: 0.05 s/m x d0 (thesis: 2e-4 s at d0 = 0.002)
     t_end: float = 0.0           # 0: t* = 7
     rho0: float = 997.0
     nu: float = 8.9e-7
     alpha: float = 0.005
     epsilon: float = 0.0
     les: bool = True
+    clip_negative_pressure: bool = True   # violent free-surface flow: no tension (README, method notes)
     probe_every: float = 0.0     # every step
     L: float = 1.61              # tank length (x)
     W: float = 0.15              # tank width (y)
-    tank_height: float = 0.6
+    tank_height: float = 0.0     # m; 0: 0.6 m (the experiment's tank) or H + 0.3 m for deeper columns
     column: float = 0.6          # water column length
     H: float = 0.3               # water depth
     gate_speed: float = 0.0      # m/s; 0: the thesis' median speed for H = 0.3 or 0.6
@@ -57,7 +58,10 @@ class Params(ISPHParams):
     data_dir: str = ""
 
     def auto_dt(self):
-        return 0.1 * self.d0
+        return 0.05 * self.d0
+
+    def tank(self):
+        return self.tank_height if self.tank_height > 0 else max(0.6, self.H + 0.3)
 
     def auto_t_end(self):
         return 7.0 / math.sqrt(self.g / self.H)
@@ -68,7 +72,7 @@ class Params(ISPHParams):
             errs.append(f"W = {self.W} must hold at least 3 particles across (d0 = {self.d0})")
         if not self.L > self.column + 0.1:
             errs.append("L must exceed the column length by at least 0.1 m")
-        if not self.tank_height > self.H:
+        if not self.tank() > self.H:
             errs.append("tank_height must exceed H")
         if self.gate_speed < 0 or self.gate_thickness < 0 or self.sensor_radius < 0:
             errs.append("gate_speed, gate_thickness and sensor_radius must be >= 0")
@@ -96,19 +100,19 @@ class DamBreakLobovsky(Case):
         p = self.params
         t = band_thickness(p.d0, p.h_factor)
         y0, y1 = self.y0, self.y0 + p.W
-        tank = Container((0, y0, 0), (p.L, y1, p.tank_height))
+        tank = Container((0, y0, 0), (p.L, y1, p.tank()))
         sc, self.band = solid_scene(tank, p.d0, p.h_factor, (0, y0, 0), (p.column, y1, p.H),
-                                    (-t, y0 - t, -t), (p.L + t, y1 + t, p.tank_height),
-                                    wet_box=((0, y0, 0), (p.L, y1, p.tank_height)))
+                                    (-t, y0 - t, -t), (p.L + t, y1 + t, p.tank()),
+                                    wet_box=((0, y0, 0), (p.L, y1, p.tank())))
         # the tank is open: a jet may rise above its walls and fall back, it is lost only when it leaves
         # the tank's footprint; the neighbour grid reaches 1 m above the walls
-        sc.box_hi = np.array([p.L + t, y1 + t, p.tank_height + 1.0])
+        sc.box_hi = np.array([p.L + t, y1 + t, p.tank() + 1.0])
         sc.fluid_region = lambda x: ((x[:, 0] >= 0) & (x[:, 0] <= p.L) & (x[:, 1] >= y0) & (x[:, 1] <= y1)
                                      & (x[:, 2] >= 0))
         tg = p.gate_thickness or t
         top = p.H + max(0.1, 3 * p.d0)
         gate = Box((p.column, y0 - 1.0, 0.0), (p.column + tg, y1 + 1.0, top))   # side faces outside the tank
-        lift = p.tank_height
+        lift = p.tank()
         motion = Linear(velocity=(0.0, 0.0, self.gate_speed), t_start=0.0, t_stop=lift / self.gate_speed)
         self.gate_band = append_body(sc, gate, Body("gate", motion), p.d0, p.h_factor,
                                      (p.column, y0, 0.0), (p.column + tg, y1, top))
@@ -125,7 +129,7 @@ class DamBreakLobovsky(Case):
                    "sensor3": (yc, 0.030), "sensor4": (yc, 0.080)}
         out = [Probe(k, (x, y, z), "pressure", radius=p.sensor_radius, normal=nrm) for k, (y, z) in sensors.items()]
         for k, xg in (("H1", 0.300), ("H2", 0.865), ("H3", 1.114), ("H4", 1.3625)):
-            out.append(Probe(k, (xg, yc, 0.0), "elevation", z_range=(0.0, p.tank_height)))
+            out.append(Probe(k, (xg, yc, 0.0), "elevation", z_range=(0.0, p.tank())))
         return out
 
     # ---------------------------------------------------------------- reference data
@@ -201,7 +205,7 @@ class DamBreakLobovsky(Case):
         y0, y1 = self.y0, self.y0 + p.W
         out = (x[:, 0] < 0) | (x[:, 0] > p.L) | (x[:, 1] < y0) | (x[:, 1] > y1) | (x[:, 2] < 0)
         xg0, xg1, top = self.gate_box
-        dz = self.params.tank_height if t * self.gate_speed > p.tank_height else t * self.gate_speed
+        dz = self.params.tank() if t * self.gate_speed > p.tank() else t * self.gate_speed
         in_gate = (x[:, 0] > xg0) & (x[:, 0] < xg1) & (x[:, 2] > dz) & (x[:, 2] < top + dz)
         return out | in_gate
 

@@ -3,12 +3,15 @@
 
     python scripts/convergence.py CASE --d0 0.02 0.01 [--variant "NAME: PETSc options" ...] [--rtol 1e-6 1e-8]
                                   [--set NAME=VALUE ...] [--t-end S] [--threads N] [--out DIR] [--metric NAME]
+                                  [--resume]
 
 Each configuration is a separate ``scripts/run.py`` process (clean PETSc options), its summary.json is read
 back, and the sweep writes into ``--out`` (default ``sweeps/CASE-<timestamp>``): ``sweep.csv`` (one row per
 run: d0, variant, rtol, status, wall time, particle-steps/s, KSP iterations, every metric), ``sweep.md`` (a
 markdown table) and ``speed_vs_error.png`` (the chosen error metric against wall time, one curve per
 variant and tolerance). Default variant: ``cg_jacobi: -options_file solvers/cg_jacobi.opts``.
+``--resume`` keeps the runs of an earlier (interrupted) sweep in the same ``--out`` whose summary.json was
+written by the same command line (stored as ``command.txt`` next to it) and runs only the missing ones.
 """
 import argparse
 import csv
@@ -33,6 +36,7 @@ def main():
     ap.add_argument("--threads", type=int)
     ap.add_argument("--out")
     ap.add_argument("--metric", help="error metric for the plot (default: the first metric ending in _error or _l2)")
+    ap.add_argument("--resume", action="store_true", help="reuse finished runs of the same command in --out")
     args = ap.parse_args()
     variants = []
     for v in args.variant or ["cg_jacobi: -options_file solvers/cg_jacobi.opts"]:
@@ -58,13 +62,20 @@ def main():
                 if args.threads:
                     cmd += ["--threads", str(args.threads)]
                 cmd += opts + (["-ksp_rtol", str(rtol)] if rtol else [])
-                print(f"[sweep] {tag}: {' '.join(shlex.quote(c) for c in cmd[2:])}", file=sys.stderr, flush=True)
-                r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
                 summ = os.path.join(run_dir, "summary.json")
-                if r.returncode == 2 or not os.path.exists(summ):
-                    print(f"[sweep] {tag} did not run: {r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode}",
-                          file=sys.stderr)
-                    continue
+                cmd_txt = " ".join(shlex.quote(c) for c in cmd[2:])
+                stamp = os.path.join(run_dir, "command.txt")
+                if args.resume and os.path.exists(summ) and os.path.exists(stamp) and open(stamp).read() == cmd_txt:
+                    print(f"[sweep] {tag}: reusing {summ}", file=sys.stderr, flush=True)
+                else:
+                    print(f"[sweep] {tag}: {cmd_txt}", file=sys.stderr, flush=True)
+                    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+                    if r.returncode == 2 or not os.path.exists(summ):
+                        print(f"[sweep] {tag} did not run: "
+                              f"{r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode}", file=sys.stderr)
+                        continue
+                    with open(stamp, "w") as fh:
+                        fh.write(cmd_txt)
                 with open(summ) as fh:
                     s = json.load(fh)
                 row = {"d0": d0, "variant": name, "rtol": s["ksp"]["rtol"], "status": s["status"],

@@ -98,7 +98,6 @@ class ISPHParams:
     surface_offset: float = 0.5
     pressure_gradient: str = "corrected"
     n_fs: int = 0                 # 0: derived, 48/57 of the full-lattice neighbour count
-    wall_divergence: bool = False # wall particles with their mapped velocity in div(v*) (impermeability)
     impermeability: float = 0.0      # share of the normal velocity into a wall removed per step (Neumann)
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
     wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it

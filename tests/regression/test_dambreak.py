@@ -56,6 +56,6 @@ def test_time_step_beyond_the_stable_range_stops_with_the_courant_reason(tmp_out
 
 def test_auto_time_step_and_end_time():
     p = DamBreakLobovsky.Params(d0=0.015)
-    assert p.effective_dt() == pytest.approx(1.5e-3)
+    assert p.effective_dt() == pytest.approx(7.5e-4)
     assert p.effective_t_end() == pytest.approx(7.0 / math.sqrt(9.81 / 0.3))
     assert any("gate_speed" in e for e in DamBreakLobovsky.Params(H=0.45).validate())

@@ -21,7 +21,6 @@ class ISPHConfig:
     n_fs: int | None = None          # free-surface threshold (neighbours incl. self); None: 48/57 of lattice
     surface_offset: float = 0.5      # distance (in d0) from a surface particle to the free surface, see README
     pressure_gradient: str = "corrected"  # corrected (renormalised difference) | symmetric (2.33) / lattice moment
-    wall_divergence: bool = False    # wall particles (mapped velocity) in div(v*): impermeability
     impermeability: float = 0.0      # share of the normal velocity into a wall removed per step (Neumann)
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
     wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it

@@ -41,21 +41,26 @@ an exact discrete solution (the Laplacian of a linear field vanishes on the latt
 ``tests/unit/test_ppe.py`` checks row by row. The optional safety term epsilon A_ij per wall neighbour
 on the diagonal (the thesis' epsilon) is a leak toward p = 0 (README has the measured sweep).
 
-Moving fluid next to a wall: the projection's velocity term
-----------------------------------------------------------
+Fluid moving toward a wall: the non-penetration guard
+----------------------------------------------------
 The thesis' Neumann vector f = g - a_wall (3.6) assumes the fluid already moves with the wall. With only
 that (and the divergence over fluid neighbours) nothing in the PPE sees a particle drifting *into* a wall,
 and the relaxed density term is too weak to push it back at coarse d0 (measured in the dam break at
-d0 = 0.02: the bottom layer sank at 0.1-0.15 m/s and left through the floor at t = 0.1 s). Counting wall
-particles in div(v*) instead does not help at level 0, because the closure ties p_j to p_i. So the pair
-closure adds the deceleration that stops particle i before it comes closer than d0/4 to the wall surface:
-f_ij = g - a_wall + beta min(u_n/dt, u_n^2 / (2 (gap_i - d0/4))) n_j for u_n = (v_i - v_wall).n_j > 0
-(``impermeability`` = beta, default 1; 0 restores the thesis). It vanishes for fluid at rest or moving
-away from the wall, so hydrostatics are unchanged, and it gives an impact pressure of order rho u_n^2
-rather than the rho u_n d0/dt of removing the whole normal speed in one step. The corrector uses the same
-pair closure for the wall neighbours of level-0 rows and of Dirichlet (surface) rows, so that the pressure
-gradient is the one the PPE row assumed; rows of levels 1/2 use the mapped wall pressure (3.13), as their
-PPE does.
+d0 = 0.02: the bottom layer sank at 0.1-0.15 m/s and left through the floor at t = 0.1 s). What was tried:
+(i) wall particles in div(v*) with their mapped velocity: worse (failed at t = 0.096 s), because at level 0
+the closure ties p_j to p_i, so no pressure difference can push a particle off the wall; (ii) the
+projection's velocity term in the Neumann vector, f_ij = g - a_wall + beta (v_i - v_wall).n_j / dt n_j
+(``impermeability`` = beta, optionally limited to the deceleration that stops the particle d0/4 off the
+wall): it keeps the fluid out, but turns every impact into a one-step pressure spike of order
+rho u_n d0 / dt (p* = 20-30 at the dam-break sensors against 2-3 measured), which does not converge with
+resolution since dt scales with d0; it stays available (default 0). (iii) The default, ``wall_guard``: after
+the pressure correction, the normal speed of a fluid particle toward each wall neighbour's surface is
+limited to what keeps it d0/4 off that surface at the end of the step (a rest lattice sits at d0/2, so
+hydrostatics are unchanged). It removes only the speed that would penetrate, acts on the particle that
+would penetrate, and leaves the pressure to the PPE: the dam break at d0 = 0.02 then runs to t* = 7 with
+sensor peaks of p* = 5. The corrector uses the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) for the
+wall neighbours of level-0 rows and of Dirichlet (surface) rows, i.e. the wall pressure that the particle's
+own PPE row assumed; rows of levels 1/2 use the mapped wall pressure (3.13), as their PPE does.
 
 Free-surface Dirichlet value
 ----------------------------
@@ -117,7 +122,6 @@ class ISPHScheme:
         self.lam = lattice_gradient_moment(cfg.h_factor)
         self.corrected_gradient = cfg.pressure_gradient == "corrected"
         self.les = bool(cfg.les)
-        self.wall_divergence = cfg.wall_divergence
         self.impermeability = float(cfg.impermeability)
         self.quarter_d0 = 0.25 * cfg.d0
         self.wall_guard = bool(cfg.wall_guard)
@@ -299,11 +303,6 @@ class ISPHScheme:
                     F = r * cubic_dwdr(r, h) / (r * r + self.eta2)
                     lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
                 self.vs[i] = self.ps.v[i] + dt * (lap + self.g)       # (2.26)
-            elif self.ps.kind[i] == WALL:
-                # the wall's own predictor value, consistent with the Neumann term f = g - a_wall: the
-                # projection removes dt (g - a_wall).n at the wall, leaving the wall's velocity at t^{n+1}
-                # (v_j is mapped at t^{n+1/2}, hence the half step of body acceleration)
-                self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.body_acceleration(i))
             else:
                 self.vs[i] = self.ps.v[i]
         for i in range(n):
@@ -311,7 +310,7 @@ class ISPHScheme:
             if self.ps.kind[i] == FLUID:
                 for k in range(self.ps.nbr_count[i]):
                     j = self.grid.nbr[i, k]
-                    if self.ps.kind[j] == FLUID or (ti.static(self.wall_divergence) and self.ps.kind[j] == WALL):
+                    if self.ps.kind[j] == FLUID:
                         xij = self.ps.x[i] - self.ps.x[j]
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
