@@ -129,6 +129,8 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
 
+    if getattr(case_cls, "make_simulation", None) is not None:   # a case with its own runner (Level-0 SWE)
+        return _run_own_runner(case_cls, params, args, petsc_args)
     from .ppe import init_petsc
     PETSc = init_petsc(petsc_args)
     from . import backend
@@ -150,6 +152,33 @@ def main(argv=None) -> int:
               f" -> {out}", file=sys.stderr, flush=True)
     res = sim.run()
     s = res.summary
+    if not args.quiet:
+        m = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in s["metrics"].items())
+        print(f"[{case_cls.name}] {s['status']}: {s['steps']} steps in {s['wall_time_s']:.1f} s; {m}",
+              file=sys.stderr)
+    print(os.path.join(out, "summary.json"))
+    return 0 if s["status"] == "ok" else 1
+
+
+def _run_own_runner(case_cls, params, args, petsc_args) -> int:
+    """Cases that bring their runner: ``case_cls.make_simulation(case, out, quiet, threads)`` returns an object
+    whose ``run()`` gives a result with ``.summary`` (same output folder contract; no PETSc)."""
+    if petsc_args:
+        print(f"error: case {case_cls.name} does not use PETSc; unexpected options {' '.join(petsc_args)}",
+              file=sys.stderr)
+        return EXIT_USAGE
+    from . import backend
+    backend.init(arch=args.arch, threads=args.threads)
+    out = args.out or os.path.join("runs", f"{case_cls.name}-{datetime.datetime.now():%Y%m%d-%H%M%S}")
+    try:
+        sim = case_cls.make_simulation(case_cls(params), out, quiet=args.quiet, threads=args.threads)
+    except (CaseError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if not args.quiet:
+        desc = sim.describe() if hasattr(sim, "describe") else ""
+        print(f"[{case_cls.name}] {desc} -> {out}", file=sys.stderr, flush=True)
+    s = sim.run().summary
     if not args.quiet:
         m = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in s["metrics"].items())
         print(f"[{case_cls.name}] {s['status']}: {s['steps']} steps in {s['wall_time_s']:.1f} s; {m}",

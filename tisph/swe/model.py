@@ -1,0 +1,394 @@
+"""Level-0 model: nonlinear shallow water in flux form, staggered grid, leap-frog (TUNAMI-N2 style).
+
+Unknowns (Arakawa C grid; METHOD.md "Level-0", thesis 1.1.3 / 5.1; Imamura, Yalciner & Ozyurt,
+TUNAMI-N2 manual 2006; Goto et al. 1997):
+
+* ``eta[i, j]`` surface elevation above the still water level and ``h[i, j]`` still depth (positive down; land
+  has h < 0) at cell centres x_i = x0 + i dx, y_j = y0 + j dy (i < nx, j < ny); D = eta + h >= 0 total depth;
+* ``M[i, j]`` = integral of u over depth at the x-face x_i - dx/2 (i = 0..nx: face 0 and face nx are the
+  left and right boundaries), ``N[i, j]`` the same for v at y_j - dy/2 (j = 0..ny).
+
+Leap-frog: eta lives at whole steps n, M and N at half steps n + 1/2. One step is
+
+1. continuity  eta^{n+1} = eta^n - dt (dM/dx + dN/dy)^{n+1/2};  D = eta + h, a cell with D < eps_dry is dry,
+   negative depths are clipped to 0 (eta = -h);
+2. momentum    M^{n+3/2} (1 + f) = M^{n+1/2} (1 - f) - dt g D_f d(eta^{n+1})/dx - dt [d(M^2/D)/dx + d(MN/D)/dy]
+   with f = dt g n^2 sqrt(M^2 + Nbar^2) / (2 D_f^{7/3}) (Manning, semi-implicit), first-order upwind
+   convection (the upwind side chosen by the sign of M, resp. of the 4-point average Nbar) and the same in y;
+3. commit: the previous fluxes are kept so that outputs can average M, N over the two leap-frog levels
+   (M(t^{n+1}) ~ (M^{n+1/2} + M^{n+3/2}) / 2, aligned with eta^{n+1}).
+
+Moving shoreline (Imamura 1995): a face between two wet cells uses D_f = (D_L + D_R)/2. Between a wet and a
+dry cell it carries water only if the wet surface stands above the dry ground (eta_wet > -h_dry), with
+D_f = eta_wet + h_dry; otherwise, and between two dry cells, the flux is zero. Convection terms are dropped on
+faces next to a dry cell. A lake at rest (eta = 0 on every wet cell, M = N = 0) is then an exact discrete
+steady state: every pressure gradient between wet cells is zero and no wet/dry face opens.
+
+Boundaries per side (``left`` x = x0, ``right``, ``bottom`` y = y0, ``top``):
+
+* ``wall``: zero normal flux;
+* ``open``: radiation M = -s c eta (s = +1 on left/bottom, -1 on right/top, c = sqrt(g h));
+* ``inflow``: characteristic incident wave M = s c (2 eta_in(t) - eta), absorbing what comes back;
+* ``level``: prescribed total water level eta_in(t) in a ghost cell (with the boundary cell's depth), the
+  boundary flux from the momentum equation (no convection).
+
+The time step is fixed and chosen by the caller (CFL: dt <= dx / sqrt(2 g h_max) in 2D); :meth:`courant`
+reports (sqrt(g D) + |u|) dt / dx for the guard.
+"""
+import numpy as np
+import taichi as ti
+
+from .. import backend
+
+SIDES = ("left", "right", "bottom", "top")
+BC_KINDS = {"wall": 0, "open": 1, "inflow": 2, "level": 3}
+WALL, OPEN, INFLOW, LEVEL = 0, 1, 2, 3
+
+
+@ti.data_oriented
+class SWEModel:
+    """State and kernels of the Level-0 solver on an nx x ny grid of spacing dx, dy."""
+
+    def __init__(self, nx: int, ny: int, dx: float, dy: float, g: float = 9.81, eps_dry: float = 1.0e-5,
+                 u_max: float = 0.0, bc=None):
+        if nx < 2 or ny < 1:
+            raise ValueError(f"grid of {nx} x {ny} cells is too small")
+        self.nx, self.ny, self.dx, self.dy = int(nx), int(ny), float(dx), float(dy)
+        self.g, self.eps = float(g), float(eps_dry)
+        self.u_max = float(u_max)        # velocity cap |M| <= u_max D_f (0: none)
+        bc = dict(bc or {})
+        self.bc = {}
+        for side in SIDES:
+            kind = bc.get(side, "wall")
+            if kind not in BC_KINDS:
+                raise ValueError(f"boundary {side} = {kind!r}; valid: {', '.join(BC_KINDS)}")
+            self.bc[side] = kind
+        self._kinds = [BC_KINDS[self.bc[s]] for s in SIDES]
+        f = backend.float_type()
+        n, m = self.nx, self.ny
+        self.h = ti.field(f, shape=(n, m))
+        self.eta = ti.field(f, shape=(n, m))
+        self.D = ti.field(f, shape=(n, m))
+        self.n2 = ti.field(f, shape=(n, m))          # Manning n^2 at cells
+        self.M = ti.field(f, shape=(n + 1, m))
+        self.Mn = ti.field(f, shape=(n + 1, m))
+        self.Mp = ti.field(f, shape=(n + 1, m))      # previous leap-frog level
+        self.N = ti.field(f, shape=(n, m + 1))
+        self.Nn = ti.field(f, shape=(n, m + 1))
+        self.Np = ti.field(f, shape=(n, m + 1))
+        self.eta_max = ti.field(f, shape=(n, m))     # max eta while wet (-1e30: never wet)
+        self.D_max = ti.field(f, shape=(n, m))       # max total depth
+        self.t_arr = ti.field(f, shape=(n, m))       # first time eta > arrival threshold (-1: never)
+        self.red = ti.field(f, shape=3)              # reductions: max celerity + speed, max |u|, nan flag
+        self.nbytes_per_cell = 8 * 3 * 2 * 2 + 8 * 7  # 6 flux fields (per cell ~ faces) + 7 cell fields
+
+    # ------------------------------------------------------------------ set-up
+    def set_state(self, h, eta, M=None, N=None, manning=0.0):
+        """Still depth ``h`` (nx, ny; positive down), surface ``eta`` and fluxes M (nx+1, ny), N (nx, ny+1).
+
+        eta is clipped so that D >= 0 (dry land: eta = -h)."""
+        h = np.asarray(h, dtype=np.float64)
+        eta = np.maximum(np.asarray(eta, dtype=np.float64), -h)
+        shp = (self.nx, self.ny)
+        if h.shape != shp or eta.shape != shp:
+            raise ValueError(f"h and eta must have shape {shp} (got {h.shape}, {eta.shape})")
+        M = np.zeros((self.nx + 1, self.ny)) if M is None else np.asarray(M, dtype=np.float64)
+        N = np.zeros((self.nx, self.ny + 1)) if N is None else np.asarray(N, dtype=np.float64)
+        n2 = np.broadcast_to(np.asarray(manning, dtype=np.float64) ** 2, shp).copy()
+        self.h.from_numpy(h)
+        self.eta.from_numpy(eta)
+        self.D.from_numpy(eta + h)
+        self.n2.from_numpy(n2)
+        for a, b in ((self.M, M), (self.Mp, M), (self.Mn, M), (self.N, N), (self.Np, N), (self.Nn, N)):
+            a.from_numpy(np.ascontiguousarray(b))
+        D = eta + h
+        self.eta_max.from_numpy(np.where(D > self.eps, eta, -1e30))
+        self.D_max.from_numpy(D)
+        self.t_arr.fill(-1.0)
+
+    # ------------------------------------------------------------------ kernels
+    @ti.kernel
+    def continuity(self, dt: ti.f64, t: ti.f64, arrival: ti.f64):
+        """eta^{n+1} = eta^n - dt div(M, N); D, wet/dry clip; max and arrival maps at time t."""
+        rdx = 1.0 / self.dx
+        rdy = 1.0 / self.dy
+        for i, j in self.eta:
+            e = self.eta[i, j] - dt * ((self.M[i + 1, j] - self.M[i, j]) * rdx
+                                       + (self.N[i, j + 1] - self.N[i, j]) * rdy)
+            hh = self.h[i, j]
+            d = e + hh
+            if d < 0.0:
+                d = 0.0
+                e = -hh
+            self.eta[i, j] = e
+            self.D[i, j] = d
+            if d > self.eps:
+                self.eta_max[i, j] = ti.max(self.eta_max[i, j], e)
+                if self.t_arr[i, j] < 0.0 and e > arrival:
+                    self.t_arr[i, j] = t
+            self.D_max[i, j] = ti.max(self.D_max[i, j], d)
+
+    @ti.func
+    def face_flux(self, Mo, Nb, eL, hL, DL, eR, hR, DR, n2f, conv, dt, rd):
+        """New flux through one face between cell L (low index) and cell R (wet/dry rule of the module doc)."""
+        Mnew = 0.0
+        Df = 0.0
+        wl = DL > self.eps
+        wr = DR > self.eps
+        if wl and wr:
+            Df = 0.5 * (DL + DR)
+        elif wl and eL > -hR:
+            Df = eL + hR
+        elif wr and eR > -hL:
+            Df = eR + hL
+        if Df > self.eps:
+            fr = 0.5 * dt * self.g * n2f * ti.sqrt(Mo * Mo + Nb * Nb) / ti.pow(Df, 7.0 / 3.0)
+            Mnew = ((1.0 - fr) * Mo - dt * self.g * Df * (eR - eL) * rd - dt * conv) / (1.0 + fr)
+            if self.u_max > 0.0:
+                lim = self.u_max * Df
+                Mnew = ti.min(ti.max(Mnew, -lim), lim)
+        return Mnew
+
+    # x-face helpers: flux depth and "both sides wet" for convection
+    @ti.func
+    def xface_ok(self, k, j):
+        ok = 0
+        if k <= 0:
+            ok = self.D[0, j] > self.eps
+        elif k >= self.nx:
+            ok = self.D[self.nx - 1, j] > self.eps
+        else:
+            ok = (self.D[k - 1, j] > self.eps) and (self.D[k, j] > self.eps)
+        return ok
+
+    @ti.func
+    def xface_D(self, k, j):
+        d = 0.0
+        if k <= 0:
+            d = self.D[0, j]
+        elif k >= self.nx:
+            d = self.D[self.nx - 1, j]
+        else:
+            d = 0.5 * (self.D[k - 1, j] + self.D[k, j])
+        return d
+
+    @ti.func
+    def yface_ok(self, i, k):
+        ok = 0
+        if k <= 0:
+            ok = self.D[i, 0] > self.eps
+        elif k >= self.ny:
+            ok = self.D[i, self.ny - 1] > self.eps
+        else:
+            ok = (self.D[i, k - 1] > self.eps) and (self.D[i, k] > self.eps)
+        return ok
+
+    @ti.func
+    def yface_D(self, i, k):
+        d = 0.0
+        if k <= 0:
+            d = self.D[i, 0]
+        elif k >= self.ny:
+            d = self.D[i, self.ny - 1]
+        else:
+            d = 0.5 * (self.D[i, k - 1] + self.D[i, k])
+        return d
+
+    @ti.func
+    def nbar(self, i, j):
+        """N averaged to the x-face (i, j)."""
+        s = 0.0
+        if i <= 0:
+            s = 0.5 * (self.N[0, j] + self.N[0, j + 1])
+        elif i >= self.nx:
+            s = 0.5 * (self.N[self.nx - 1, j] + self.N[self.nx - 1, j + 1])
+        else:
+            s = 0.25 * (self.N[i - 1, j] + self.N[i, j] + self.N[i - 1, j + 1] + self.N[i, j + 1])
+        return s
+
+    @ti.func
+    def mbar(self, i, j):
+        """M averaged to the y-face (i, j)."""
+        s = 0.0
+        if j <= 0:
+            s = 0.5 * (self.M[i, 0] + self.M[i + 1, 0])
+        elif j >= self.ny:
+            s = 0.5 * (self.M[i, self.ny - 1] + self.M[i + 1, self.ny - 1])
+        else:
+            s = 0.25 * (self.M[i, j - 1] + self.M[i + 1, j - 1] + self.M[i, j] + self.M[i + 1, j])
+        return s
+
+    @ti.func
+    def conv_x(self, i, j):
+        """First-order upwind d(M^2/D)/dx + d(MN/D)/dy at the interior x-face (i, j)."""
+        c = 0.0
+        Mo = self.M[i, j]
+        if self.xface_ok(i, j):
+            Df = self.xface_D(i, j)
+            k = i - 1
+            if Mo < 0.0:
+                k = i + 1
+            if self.xface_ok(k, j):
+                fi = Mo * Mo / Df
+                fk = self.M[k, j] * self.M[k, j] / self.xface_D(k, j)
+                if Mo >= 0.0:
+                    c += (fi - fk) / self.dx
+                else:
+                    c += (fk - fi) / self.dx
+            Nb = self.nbar(i, j)
+            l = j - 1
+            if Nb < 0.0:
+                l = j + 1
+            if l >= 0 and l < self.ny:
+                if self.xface_ok(i, l):
+                    gi = Mo * Nb / Df
+                    gl = self.M[i, l] * self.nbar(i, l) / self.xface_D(i, l)
+                    if Nb >= 0.0:
+                        c += (gi - gl) / self.dy
+                    else:
+                        c += (gl - gi) / self.dy
+        return c
+
+    @ti.func
+    def conv_y(self, i, j):
+        """First-order upwind d(MN/D)/dx + d(N^2/D)/dy at the interior y-face (i, j)."""
+        c = 0.0
+        No = self.N[i, j]
+        if self.yface_ok(i, j):
+            Df = self.yface_D(i, j)
+            k = j - 1
+            if No < 0.0:
+                k = j + 1
+            if self.yface_ok(i, k):
+                fi = No * No / Df
+                fk = self.N[i, k] * self.N[i, k] / self.yface_D(i, k)
+                if No >= 0.0:
+                    c += (fi - fk) / self.dy
+                else:
+                    c += (fk - fi) / self.dy
+            Mb = self.mbar(i, j)
+            l = i - 1
+            if Mb < 0.0:
+                l = i + 1
+            if l >= 0 and l < self.nx:
+                if self.yface_ok(l, j):
+                    gi = No * Mb / Df
+                    gl = self.N[l, j] * self.mbar(l, j) / self.yface_D(l, j)
+                    if Mb >= 0.0:
+                        c += (gi - gl) / self.dx
+                    else:
+                        c += (gl - gi) / self.dx
+        return c
+
+    @ti.func
+    def boundary_flux(self, kind, s, ein, Mo, Nb, e, hh, d, n2f, dt, rd):
+        """Flux through a boundary face next to the cell (e, hh, d); s = +1 for left/bottom, -1 right/top."""
+        q = 0.0
+        if kind == OPEN or kind == INFLOW:
+            if d > self.eps and hh > 0.0:
+                c = ti.sqrt(self.g * hh)
+                e_in = 0.0
+                if kind == INFLOW:
+                    e_in = ein
+                q = s * c * (2.0 * e_in - e)
+        elif kind == LEVEL:
+            dg = ein + hh
+            if s > 0:
+                q = self.face_flux(Mo, Nb, ein, hh, dg, e, hh, d, n2f, 0.0, dt, rd)
+            else:
+                q = self.face_flux(Mo, Nb, e, hh, d, ein, hh, dg, n2f, 0.0, dt, rd)
+        return q
+
+    @ti.kernel
+    def momentum(self, dt: ti.f64, kL: ti.i32, kR: ti.i32, kB: ti.i32, kT: ti.i32,
+                 bL: ti.f64, bR: ti.f64, bB: ti.f64, bT: ti.f64):
+        """M^{n+3/2}, N^{n+3/2} from eta^{n+1} (into Mn, Nn); b* are the boundary levels eta_in(t)."""
+        rdx = 1.0 / self.dx
+        rdy = 1.0 / self.dy
+        nx = self.nx
+        ny = self.ny
+        for i, j in self.Mn:
+            q = 0.0
+            Mo = self.M[i, j]
+            Nb = self.nbar(i, j)
+            if i == 0:
+                q = self.boundary_flux(kL, 1.0, bL, Mo, Nb, self.eta[0, j], self.h[0, j], self.D[0, j],
+                                       self.n2[0, j], dt, rdx)
+            elif i == nx:
+                q = self.boundary_flux(kR, -1.0, bR, Mo, Nb, self.eta[nx - 1, j], self.h[nx - 1, j],
+                                       self.D[nx - 1, j], self.n2[nx - 1, j], dt, rdx)
+            else:
+                n2f = 0.5 * (self.n2[i - 1, j] + self.n2[i, j])
+                q = self.face_flux(Mo, Nb, self.eta[i - 1, j], self.h[i - 1, j], self.D[i - 1, j],
+                                   self.eta[i, j], self.h[i, j], self.D[i, j], n2f, self.conv_x(i, j), dt, rdx)
+            self.Mn[i, j] = q
+        for i, j in self.Nn:
+            q = 0.0
+            No = self.N[i, j]
+            Mb = self.mbar(i, j)
+            if j == 0:
+                q = self.boundary_flux(kB, 1.0, bB, No, Mb, self.eta[i, 0], self.h[i, 0], self.D[i, 0],
+                                       self.n2[i, 0], dt, rdy)
+            elif j == ny:
+                q = self.boundary_flux(kT, -1.0, bT, No, Mb, self.eta[i, ny - 1], self.h[i, ny - 1],
+                                       self.D[i, ny - 1], self.n2[i, ny - 1], dt, rdy)
+            else:
+                n2f = 0.5 * (self.n2[i, j - 1] + self.n2[i, j])
+                q = self.face_flux(No, Mb, self.eta[i, j - 1], self.h[i, j - 1], self.D[i, j - 1],
+                                   self.eta[i, j], self.h[i, j], self.D[i, j], n2f, self.conv_y(i, j), dt, rdy)
+            self.Nn[i, j] = q
+
+    @ti.kernel
+    def commit(self):
+        for i, j in self.M:
+            self.Mp[i, j] = self.M[i, j]
+            self.M[i, j] = self.Mn[i, j]
+        for i, j in self.N:
+            self.Np[i, j] = self.N[i, j]
+            self.N[i, j] = self.Nn[i, j]
+
+    @ti.kernel
+    def _reduce(self):
+        self.red[0] = 0.0
+        self.red[1] = 0.0
+        self.red[2] = 0.0
+        for i, j in self.eta:
+            d = self.D[i, j]
+            if not (self.eta[i, j] == self.eta[i, j]):
+                self.red[2] = 1.0
+            if d > self.eps:
+                u = 0.5 * (self.M[i, j] + self.M[i + 1, j]) / d
+                v = 0.5 * (self.N[i, j] + self.N[i, j + 1]) / d
+                sp = ti.sqrt(u * u + v * v)
+                if not (sp == sp):
+                    self.red[2] = 1.0
+                else:
+                    ti.atomic_max(self.red[1], sp)
+                    ti.atomic_max(self.red[0], ti.sqrt(self.g * d) + sp)
+
+    # ------------------------------------------------------------------ driver
+    def step(self, dt: float, t: float, levels=(0.0, 0.0, 0.0, 0.0), arrival: float = 1e30):
+        """Advance from t to t + dt; ``levels`` are eta_in on (left, right, bottom, top) at t + dt."""
+        self.continuity(dt, t + dt, arrival)
+        kL, kR, kB, kT = self._kinds
+        self.momentum(dt, kL, kR, kB, kT, float(levels[0]), float(levels[1]), float(levels[2]),
+                      float(levels[3]))
+        self.commit()
+
+    def diagnostics(self):
+        """(max celerity + speed, max |u| over wet cells at cell centres, any NaN)."""
+        self._reduce()
+        r = self.red.to_numpy()
+        return float(r[0]), float(r[1]), bool(r[2] > 0)
+
+    def state(self) -> dict:
+        """Host copies: eta, D, h (cells); M, N (latest level) and Mp, Np (previous level)."""
+        return {"eta": self.eta.to_numpy(), "D": self.D.to_numpy(), "h": self.h.to_numpy(),
+                "M": self.M.to_numpy(), "N": self.N.to_numpy(), "Mp": self.Mp.to_numpy(),
+                "Np": self.Np.to_numpy()}
+
+    def maps(self) -> dict:
+        em = self.eta_max.to_numpy()
+        ta = self.t_arr.to_numpy()
+        return {"eta_max": np.where(em < -1e29, np.nan, em), "D_max": self.D_max.to_numpy(),
+                "arrival_time": np.where(ta < 0, np.nan, ta)}
