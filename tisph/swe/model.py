@@ -147,6 +147,11 @@ class SWEModel:
             if self.u_max > 0.0:
                 lim = self.u_max * Df
                 Mnew = ti.min(ti.max(Mnew, -lim), lim)
+            # positivity: one face may take at most a quarter of the upwind cell's water in one step
+            if Mnew > 0.0:
+                Mnew = ti.min(Mnew, 0.25 * DL / (dt * rd))
+            else:
+                Mnew = ti.max(Mnew, -0.25 * DR / (dt * rd))
         return Mnew
 
     # x-face helpers: flux depth and "both sides wet" for convection
@@ -356,7 +361,7 @@ class SWEModel:
             d = self.D[i, j]
             if not (self.eta[i, j] == self.eta[i, j]):
                 self.red[2] = 1.0
-            if d > self.eps:
+            if d > 100.0 * self.eps:
                 u = 0.5 * (self.M[i, j] + self.M[i + 1, j]) / d
                 v = 0.5 * (self.N[i, j] + self.N[i, j + 1]) / d
                 sp = ti.sqrt(u * u + v * v)

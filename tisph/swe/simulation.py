@@ -147,6 +147,11 @@ class SWESimulation:
         for r in self.records:
             r.write(self.t, s["eta"], s["D"], Ma, Na)
 
+    def _capture(self, times):
+        s, Ma, Na = self._aligned()
+        for tc in times:
+            self.captures[tc] = {"t": self.t, "eta": s["eta"], "D": s["D"], "M": Ma, "N": Na}
+
     def _snapshot(self):
         import h5py
         s, Ma, Na = self._aligned()
@@ -216,6 +221,15 @@ class SWESimulation:
         kL, kR, kB, kT = m._kinds
         self._setup_s = None
         timers = self.timers
+        # states the case asks for (``capture_times`` on the case, s): eta, D and time-aligned M, N
+        cap = {}
+        for tc in getattr(self.case, "capture_times", lambda: [])():
+            kc = int(round(tc / dt))
+            if 0 <= kc <= self.n_steps:
+                cap.setdefault(kc, []).append(float(tc))
+        self.captures = {}
+        if 0 in cap:
+            self._capture(cap[0])
         try:
             self._guard()
             self._sample_gauges()
@@ -253,6 +267,8 @@ class SWESimulation:
                     self._record()
                 if out_stride and (k % out_stride == 0 or k == self.n_steps):
                     self._snapshot()
+                if k in cap:
+                    self._capture(cap[k])
                 timers["output"] += time.perf_counter() - e
                 self._progress(t_start)
         except StepFailure as exc:
@@ -315,7 +331,7 @@ class SWESimulation:
                             eta_max=maps["eta_max"], max_inundation_depth=inund, max_depth=maps["D_max"],
                             arrival_time=maps["arrival_time"])
         res = SWERunResult(self.case, p, sc, sc.x, sc.y, self.depth, state, maps, probe_t, probe_values, summary,
-                           self.dt, self.out_dir)
+                           self.dt, self.out_dir, extra={"captures": getattr(self, "captures", {})})
         try:
             metrics = self.case.metrics(res) if self.step_count > 0 else {}
             summary["metrics"] = metrics
@@ -367,7 +383,7 @@ def map_plots(res: SWERunResult, plot_dir: str) -> list:
     for name, a, title, cmap in items:
         fig, ax = plt.subplots(figsize=(7, max(2.0, min(7.0, 7 * aspect)) + 0.6))
         im = ax.imshow(a.T, origin="lower", extent=ext, cmap=cmap, aspect="auto" if aspect < 0.1 else "equal")
-        if np.any(land) and np.any(~land):
+        if np.any(land) and np.any(~land) and min(depth.shape) >= 2:
             ax.contour(x, y, depth.T, levels=[0.0], colors="k", linewidths=0.6)
         fig.colorbar(im, ax=ax, shrink=0.8)
         ax.set_xlabel("x (m)")
