@@ -31,6 +31,8 @@ class SWEParams:
     probe_every: float = 0.0      # gauge interval (s); 0: every step
     record_every: float = 0.0     # inflow-line record interval (s); 0: the gauge interval
     courant_max: float = 1.0      # stability guard on (sqrt(g D) + |u|) dt / dx
+    convection: bool = True       # False: linear long waves (no advection terms)
+    conv_depth: float = 0.0       # advection only where both cells are deeper (m); 0: eps_dry
 
     def validate(self) -> list:
         errs = []

@@ -50,12 +50,15 @@ class SWEModel:
     """State and kernels of the Level-0 solver on an nx x ny grid of spacing dx, dy."""
 
     def __init__(self, nx: int, ny: int, dx: float, dy: float, g: float = 9.81, eps_dry: float = 1.0e-5,
-                 u_max: float = 0.0, bc=None):
+                 u_max: float = 0.0, bc=None, convection: bool = True, conv_depth: float = 0.0):
         if nx < 2 or ny < 1:
             raise ValueError(f"grid of {nx} x {ny} cells is too small")
         self.nx, self.ny, self.dx, self.dy = int(nx), int(ny), float(dx), float(dy)
         self.g, self.eps = float(g), float(eps_dry)
         self.u_max = float(u_max)        # velocity cap |M| <= u_max D_f (0: none)
+        self.convection = bool(convection)  # False: linear momentum (no advection terms)
+        # advection terms only between cells deeper than this (thin shoreline films carry none)
+        self.eps_conv = float(conv_depth) if conv_depth > 0 else self.eps
         bc = dict(bc or {})
         self.bc = {}
         for side in SIDES:
@@ -159,11 +162,11 @@ class SWEModel:
     def xface_ok(self, k, j):
         ok = 0
         if k <= 0:
-            ok = self.D[0, j] > self.eps
+            ok = self.D[0, j] > self.eps_conv
         elif k >= self.nx:
-            ok = self.D[self.nx - 1, j] > self.eps
+            ok = self.D[self.nx - 1, j] > self.eps_conv
         else:
-            ok = (self.D[k - 1, j] > self.eps) and (self.D[k, j] > self.eps)
+            ok = (self.D[k - 1, j] > self.eps_conv) and (self.D[k, j] > self.eps_conv)
         return ok
 
     @ti.func
@@ -181,11 +184,11 @@ class SWEModel:
     def yface_ok(self, i, k):
         ok = 0
         if k <= 0:
-            ok = self.D[i, 0] > self.eps
+            ok = self.D[i, 0] > self.eps_conv
         elif k >= self.ny:
-            ok = self.D[i, self.ny - 1] > self.eps
+            ok = self.D[i, self.ny - 1] > self.eps_conv
         else:
-            ok = (self.D[i, k - 1] > self.eps) and (self.D[i, k] > self.eps)
+            ok = (self.D[i, k - 1] > self.eps_conv) and (self.D[i, k] > self.eps_conv)
         return ok
 
     @ti.func
@@ -228,7 +231,7 @@ class SWEModel:
         """First-order upwind d(M^2/D)/dx + d(MN/D)/dy at the interior x-face (i, j)."""
         c = 0.0
         Mo = self.M[i, j]
-        if self.xface_ok(i, j):
+        if ti.static(self.convection) and self.xface_ok(i, j):
             Df = self.xface_D(i, j)
             k = i - 1
             if Mo < 0.0:
@@ -259,7 +262,7 @@ class SWEModel:
         """First-order upwind d(MN/D)/dx + d(N^2/D)/dy at the interior y-face (i, j)."""
         c = 0.0
         No = self.N[i, j]
-        if self.yface_ok(i, j):
+        if ti.static(self.convection) and self.yface_ok(i, j):
             Df = self.yface_D(i, j)
             k = j - 1
             if No < 0.0:
@@ -353,7 +356,7 @@ class SWEModel:
             self.N[i, j] = self.Nn[i, j]
 
     @ti.kernel
-    def _reduce(self):
+    def _reduce(self, d_min: ti.f64):
         self.red[0] = 0.0
         self.red[1] = 0.0
         self.red[2] = 0.0
@@ -361,7 +364,7 @@ class SWEModel:
             d = self.D[i, j]
             if not (self.eta[i, j] == self.eta[i, j]):
                 self.red[2] = 1.0
-            if d > 100.0 * self.eps:
+            if d > d_min:
                 u = 0.5 * (self.M[i, j] + self.M[i + 1, j]) / d
                 v = 0.5 * (self.N[i, j] + self.N[i, j + 1]) / d
                 sp = ti.sqrt(u * u + v * v)
@@ -380,9 +383,12 @@ class SWEModel:
                       float(levels[3]))
         self.commit()
 
-    def diagnostics(self):
-        """(max celerity + speed, max |u| over wet cells at cell centres, any NaN)."""
-        self._reduce()
+    def diagnostics(self, d_min: float = 0.0):
+        """(max sqrt(g D) + |u|, max |u| over cells deeper than d_min (default 100 eps_dry), any NaN).
+
+        Thin films at the shoreline carry large M/D from tiny fluxes that the positivity limit keeps harmless;
+        the stability guard therefore looks at cells deeper than d_min."""
+        self._reduce(d_min if d_min > 0 else 100.0 * self.eps)
         r = self.red.to_numpy()
         return float(r[0]), float(r[1]), bool(r[2] > 0)
 

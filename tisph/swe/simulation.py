@@ -2,7 +2,8 @@
 
 Loop: one leap-frog step per iteration with named schedules: ``gauges`` (every ``probe_every`` s, every step
 when 0), ``inflow record`` (every ``record_every`` s), ``snapshots`` (every ``output_every`` s; none when 0),
-``guard`` (every 20 steps: NaN and the Courant number (sqrt(g D) + |u|) dt / dx <= courant_max) and
+``guard`` (every 20 steps: NaN and the Courant number (sqrt(g D) + |u|) dt / dx <= courant_max, over cells
+deeper than 1 % of the largest initial depth: thin shoreline films are left to the positivity limit) and
 ``progress`` (stderr, about every 2 s). ``finally`` writes summary.json (status ok/failed with the reason),
 probes.csv (t, then one column per gauge, eta in m), maps.npz (eta_max, inundation depth max, arrival time)
 and the map PNGs.
@@ -72,13 +73,16 @@ class SWESimulation:
         eta = np.maximum(eta, -depth)
         self.depth = depth
         manning = p.manning if sc.manning is None else sc.manning
-        self.model = SWEModel(sc.nx, sc.ny, sc.dx, sc.dy, g=p.g, eps_dry=p.eps_dry, u_max=p.u_max, bc=sc.bc)
+        self.model = SWEModel(sc.nx, sc.ny, sc.dx, sc.dy, g=p.g, eps_dry=p.eps_dry, u_max=p.u_max, bc=sc.bc,
+                              convection=bool(getattr(p, "convection", True)),
+                              conv_depth=float(getattr(p, "conv_depth", 0.0)))
         self.model.set_state(depth, eta, sc.M, sc.N, manning)
         wet = eta + depth > p.eps_dry
         if not wet.any():
             raise CaseError("the scene has no wet cell")
         h_max = float(np.max((eta + depth)[wet]))
         self.t_end = float(p.t_end)
+        self.guard_depth = getattr(p, "guard_depth", 0.0) or 0.01 * h_max
         dt = p.dt if p.dt > 0 else cfl_dt(sc.dx, sc.dy, h_max, p.g, p.cfl)
         self.n_steps = max(1, int(math.ceil(self.t_end / dt - 1e-9)))
         self.dt = self.t_end / self.n_steps
@@ -193,7 +197,7 @@ class SWESimulation:
               f"{rate:.1f} steps/s  Courant {self.last_courant:.3f}  ETA {eta:.0f} s", file=sys.stderr, flush=True)
 
     def _guard(self):
-        c, umax, nan = self.model.diagnostics()
+        c, umax, nan = self.model.diagnostics(self.guard_depth)
         cour = c * self.dt / min(self.scene.dx, self.scene.dy)
         self.last_courant = cour
         self.last_umax = umax
