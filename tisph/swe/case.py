@@ -63,7 +63,8 @@ class SWEScene:
 
     Cell centres are x0 + i dx, y0 + j dy (i < nx, j < ny); ``depth`` and ``eta`` are (nx, ny), the initial
     fluxes M (nx+1, ny) and N (nx, ny+1) (default 0). ``bc`` maps left/right/bottom/top to wall, open,
-    inflow or level; ``series`` maps a side to eta_in(t) (callable) for inflow/level sides."""
+    inflow or level; ``series`` maps a side to eta_in(t) (callable) for inflow/level sides; ``bc_switch`` maps a
+    side to (t, kind): from time t on the side becomes ``kind`` (Monai: the input level, then open)."""
     x0: float
     y0: float
     dx: float
@@ -76,6 +77,7 @@ class SWEScene:
     series: dict = field(default_factory=dict)
     manning: float | np.ndarray | None = None
     inflow_lines: list = field(default_factory=list)
+    bc_switch: dict = field(default_factory=dict)   # side -> (t_switch, kind): the side changes kind after t
     notes: dict = field(default_factory=dict)
 
     @property
@@ -109,6 +111,9 @@ class SWEScene:
                 raise CaseError(f"boundary {side} = {kind!r}; valid: {', '.join(BC_KINDS)}")
             if kind in ("inflow", "level") and side not in self.series:
                 raise CaseError(f"boundary {side} is {kind} but the scene gives no series for it")
+        for side, (_, kind) in self.bc_switch.items():
+            if side not in SIDES or kind not in BC_KINDS:
+                raise CaseError(f"bc_switch {side} -> {kind!r}: unknown side or boundary kind")
         if self.eta is not None and np.shape(self.eta) != d.shape:
             raise CaseError(f"initial eta has shape {np.shape(self.eta)}, the grid {d.shape}")
 

@@ -29,7 +29,7 @@ from .. import backend
 from ..case import CaseError, params_to_dict
 from ..io import metadata
 from .inflow import InflowLineWriter, StaggeredSampler
-from .model import SIDES, SWEModel
+from .model import BC_KINDS, SIDES, SWEModel
 
 GUARD_EVERY = 20
 
@@ -223,6 +223,7 @@ class SWESimulation:
         rec_stride = max(1, int(round(rec_every / dt))) if rec_every > 0 else 1
         out_stride = max(1, int(round(p.output_every / dt))) if p.output_every > 0 else 0
         kL, kR, kB, kT = m._kinds
+        switches = sorted((float(ts), side, BC_KINDS[kind]) for side, (ts, kind) in self.scene.bc_switch.items())
         self._setup_s = None
         timers = self.timers
         # states the case asks for (``capture_times`` on the case, s): eta, D and time-aligned M, N
@@ -244,6 +245,11 @@ class SWESimulation:
             for k in range(1, self.n_steps + 1):
                 t = (k - 1) * dt
                 lv = self._levels(t + dt)
+                if switches and t + dt > switches[0][0]:
+                    _, side, code = switches.pop(0)
+                    kinds = list((kL, kR, kB, kT))
+                    kinds[SIDES.index(side)] = code
+                    kL, kR, kB, kT = kinds
                 a = time.perf_counter()
                 m.continuity(dt, t + dt, self.arrival)
                 ti.sync()
