@@ -1,0 +1,130 @@
+"""Level-0 model known answers: lake at rest, mass, linear wave speed, boundaries (open, inflow, level)."""
+import math
+
+import numpy as np
+import pytest
+
+from tisph.swe.model import SWEModel
+from tisph.swe.simulation import cfl_dt
+
+pytestmark = pytest.mark.unit
+G = 9.81
+
+
+def channel(nx, dx, h=1.0, bc=None, eta=None, ny=1, **kw):
+    m = SWEModel(nx, ny, dx, dx, bc=bc or {}, **kw)
+    depth = np.full((nx, ny), h)
+    m.set_state(depth, np.zeros_like(depth) if eta is None else eta)
+    return m
+
+
+def test_lake_at_rest_with_islands_stays_exactly_at_rest():
+    rng = np.random.default_rng(3)
+    nx, ny = 40, 30
+    X, Y = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    depth = 2.0 + 0.5 * rng.uniform(-1, 1, (nx, ny)) - 3.5 * np.exp(-((X - 12) ** 2 + (Y - 15) ** 2) / 20.0)
+    assert (depth < 0).sum() > 10
+    m = SWEModel(nx, ny, 1.0, 1.0, bc={"left": "open", "right": "open"})
+    m.set_state(depth, np.zeros_like(depth), manning=0.03)
+    dt = cfl_dt(1.0, 1.0, depth.max())
+    for k in range(1000):
+        m.step(dt, k * dt)
+    s = m.state()
+    assert np.abs(s["M"]).max() < 1e-12 and np.abs(s["N"]).max() < 1e-12
+    assert np.abs(s["eta"][depth > 0]).max() < 1e-12
+
+
+def test_closed_basin_conserves_volume():
+    nx, ny, dx = 60, 40, 1.0
+    X, Y = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    eta = 0.1 * np.exp(-((X - 20) ** 2 + (Y - 25) ** 2) / 30.0)
+    depth = 1.0 + 0.3 * np.sin(X / 7.0)
+    m = SWEModel(nx, ny, dx, dx)
+    m.set_state(depth, eta, manning=0.02)
+    v0 = (eta + depth).sum()
+    dt = cfl_dt(dx, dx, 1.4)
+    for k in range(400):
+        m.step(dt, k * dt)
+    assert abs(m.state()["D"].sum() - v0) / v0 < 1e-12
+
+
+def _hump(nx, dx, x0, A=1e-3, w=2.0):
+    x = dx * np.arange(nx)
+    return x, A * np.exp(-((x - x0) / w) ** 2)
+
+
+def test_linear_wave_travels_at_sqrt_gh():
+    """A small hump splits into two halves moving at c = sqrt(g h) (leap-frog: phase error O((k dx)^2))."""
+    nx, dx, h = 800, 0.1, 1.0
+    x, e = _hump(nx, dx, 40.0)
+    m = channel(nx, dx, h, eta=e[:, None])
+    dt = cfl_dt(dx, dx, h)
+    n = int(round(2.5 / dt))
+    for k in range(n):
+        m.step(dt, k * dt)
+    eta = m.state()["eta"][:, 0]
+    right = x > 40.0
+    xp = x[right][np.argmax(eta[right])]
+    assert abs(xp - (40.0 + math.sqrt(G * h) * n * dt)) < 2 * dx
+    assert eta[right].max() == pytest.approx(0.5e-3, rel=0.05)
+
+
+def test_open_boundary_lets_a_wave_out():
+    """Radiation M = c eta is exact for a linear long wave hitting the boundary normally: what stays
+    (reflection) must be small against the incoming half-hump."""
+    nx, dx, h = 300, 0.1, 1.0
+    x, e = _hump(nx, dx, 20.0)
+    m = channel(nx, dx, h, eta=e[:, None], bc={"left": "open", "right": "open"})
+    dt = cfl_dt(dx, dx, h)
+    for k in range(int(round(9.0 / dt))):          # both halves are out by t = 20 m / c + width ~ 8 s
+        m.step(dt, k * dt)
+    assert np.abs(m.state()["eta"]).max() < 0.03 * 0.5e-3
+
+
+def test_inflow_boundary_generates_the_incident_wave():
+    """Characteristic inflow eta_in(t): in a long channel with an open far end the wave inside has the
+    incident amplitude (no reflection to double it)."""
+    nx, dx, h, A, T = 400, 0.1, 1.0, 1e-3, 4.0
+    m = channel(nx, dx, h, bc={"left": "inflow", "right": "open"})
+    dt = cfl_dt(dx, dx, h)
+    gauge = []
+    n = int(round(12.0 / dt))
+    for k in range(n):
+        t = (k + 1) * dt
+        m.step(dt, k * dt, levels=(A * math.sin(2 * math.pi * (t + 0.5 * dt) / T), 0, 0, 0))
+        if t > 8.0:
+            gauge.append(m.eta.to_numpy()[100, 0])
+    assert max(gauge) == pytest.approx(A, rel=0.05)
+    assert min(gauge) == pytest.approx(-A, rel=0.05)
+
+
+def test_level_boundary_holds_the_given_level():
+    nx, dx, h = 100, 0.1, 1.0
+    m = channel(nx, dx, h, bc={"left": "level", "right": "open"})
+    dt = cfl_dt(dx, dx, h)
+    for k in range(int(round(5.0 / dt))):
+        m.step(dt, k * dt, levels=(2e-3, 0, 0, 0))
+    eta = m.state()["eta"][:, 0]
+    # a step of 2 mm has entered the channel; the first cell sits at the imposed level
+    assert eta[0] == pytest.approx(2e-3, rel=0.05)
+    assert eta[30] == pytest.approx(2e-3, rel=0.1)
+
+
+def test_manning_friction_decays_a_uniform_current():
+    """Spatially uniform current in a wide channel (periodic-like: fluxes uniform, depth constant):
+    dM/dt = -g n^2 M|M| / D^(7/3) has the exact solution M(t) = M0 / (1 + k M0 t), k = g n^2 / D^(7/3).
+    Walls stop the ends; the middle of a long channel sees the uniform solution until the wall signal arrives."""
+    nx, dx, h, n_m, M0 = 2000, 1.0, 1.0, 0.03, 0.5
+    m = SWEModel(nx, 1, dx, dx)
+    depth = np.full((nx, 1), h)
+    M = np.full((nx + 1, 1), M0)
+    M[0] = M[-1] = 0.0
+    m.set_state(depth, np.zeros_like(depth), M=M, manning=n_m)
+    dt = 0.05
+    n = 200                                         # 10 s: the walls' signal travels 31 m of the 1000 m half
+    for k in range(n):
+        m.step(dt, k * dt)
+    k_f = G * n_m ** 2 / h ** (7 / 3)
+    # the flux at step n is M^{n+1/2}: t = (n + 1/2) dt, M0 at t = dt/2
+    exact = M0 / (1 + k_f * M0 * n * dt)
+    assert m.state()["M"][nx // 2, 0] == pytest.approx(exact, rel=2e-3)
