@@ -83,9 +83,22 @@ class SWESimulation:
         h_max = float(np.max((eta + depth)[wet]))
         self.t_end = float(p.t_end)
         self.guard_depth = getattr(p, "guard_depth", 0.0) or 0.01 * h_max
-        dt = p.dt if p.dt > 0 else cfl_dt(sc.dx, sc.dy, h_max, p.g, p.cfl)
-        self.n_steps = max(1, int(math.ceil(self.t_end / dt - 1e-9)))
-        self.dt = self.t_end / self.n_steps
+        if p.dt > 0:
+            dt = p.dt
+            self.n_steps = max(1, int(math.ceil(self.t_end / dt - 1e-9)))
+            self.dt = self.t_end / self.n_steps
+        else:
+            # from the CFL limit, shortened so that the smallest output interval is a whole number of steps
+            # (gauges, records and snapshots then fall on their nominal times)
+            dt = cfl_dt(sc.dx, sc.dy, h_max, p.g, p.cfl)
+            every = [v for v in (p.probe_every, p.record_every, p.output_every) if v > 0]
+            if every:
+                dt = min(every) / math.ceil(min(every) / dt - 1e-9)
+                self.n_steps = max(1, int(math.ceil(self.t_end / dt - 1e-6)))
+                self.dt = dt
+            else:
+                self.n_steps = max(1, int(math.ceil(self.t_end / dt - 1e-9)))
+                self.dt = self.t_end / self.n_steps
         thr = p.arrival_threshold
         if thr <= 0:
             e0 = float(np.max(np.abs(eta[wet]))) if wet.any() else 0.0
