@@ -3,6 +3,7 @@
 
     python scripts/bench.py hydrostatic [--d0 0.02 0.01 ...] [--steps 50] [--threads N] [--set NAME=VALUE]
                                         [PETSc options]
+    python scripts/bench.py swe [--n 1000] [--steps 30] [--threads 1 2]     (Level-0 kernels, tisph.swe.bench)
 
 Each resolution is built, stepped twice to compile the Taichi kernels, then timed over ``--steps``
 steps. Not a test: it reports rates, it never passes or fails.
@@ -16,7 +17,35 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
+def swe_main(argv):
+    """Level-0: cell updates/s on an n x n wet grid, one process per thread count, and bytes per update."""
+    import json
+    import subprocess
+    ap = argparse.ArgumentParser(prog="bench.py swe")
+    ap.add_argument("--n", type=int, default=1000)
+    ap.add_argument("--steps", type=int, default=30)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--arch", default="cpu")
+    args = ap.parse_args(argv)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    print(f"Level-0 SWE, {args.n} x {args.n} wet cells, {args.steps} timed steps")
+    print(f"{'threads':>7} {'ms/step':>9} {'cell updates/s':>15} {'B/update':>9} {'GB/s':>7}")
+    for th in args.threads:
+        r = subprocess.run([sys.executable, "-m", "tisph.swe.bench", "--n", str(args.n), "--steps", str(args.steps),
+                            "--threads", str(th), "--arch", args.arch], capture_output=True, text=True, cwd=root)
+        if r.returncode != 0:
+            print(f"error: the benchmark on {th} threads failed: {r.stderr.strip().splitlines()[-1:]}",
+                  file=sys.stderr)
+            return 1
+        d = json.loads(r.stdout.strip().splitlines()[-1])
+        print(f"{d['threads']:7d} {d['ms_per_step']:9.1f} {d['cell_updates_per_s']:15.3e} {d['bytes_per_update']:9d} "
+              f"{d['bandwidth_GB_s']:7.2f}", flush=True)
+    return 0
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "swe":
+        return swe_main(sys.argv[2:])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case")
     ap.add_argument("--d0", type=float, nargs="+", default=None)

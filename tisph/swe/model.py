@@ -145,7 +145,9 @@ class SWEModel:
         elif wr and eR > -hL:
             Df = eR + hL
         if Df > self.eps:
-            fr = 0.5 * dt * self.g * n2f * ti.sqrt(Mo * Mo + Nb * Nb) / ti.pow(Df, 7.0 / 3.0)
+            fr = 0.0
+            if n2f > 0.0:
+                fr = 0.5 * dt * self.g * n2f * ti.sqrt(Mo * Mo + Nb * Nb) / ti.pow(Df, 7.0 / 3.0)
             Mnew = ((1.0 - fr) * Mo - dt * self.g * Df * (eR - eL) * rd - dt * conv) / (1.0 + fr)
             if self.u_max > 0.0:
                 lim = self.u_max * Df
