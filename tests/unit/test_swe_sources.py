@@ -119,3 +119,34 @@ def test_solitary_wave_shape():
     L = math.acosh(math.sqrt(20.0)) / gam
     assert np.interp(L, x, eta) == pytest.approx(0.001, rel=1e-3)
     np.testing.assert_allclose(u, -math.sqrt(9.81) * eta)
+
+
+def test_okada_source_drives_a_run(okada, tmp_path):
+    """An Okada uplift as the initial condition of a Level-0 run: the sea surface starts as the seafloor
+    uplift on wet cells, the volume of water is conserved in the closed basin, and the hump spreads."""
+    from tisph.swe.case import SWECase, SWEParams, SWEScene
+    from tisph.swe.simulation import SWESimulation
+
+    n, dx = 60, 2.0e3
+    x = dx * np.arange(n)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    fault = sources.Fault(x=60e3, y=60e3, depth=5e3, strike=0.0, dip=20.0, rake=90.0, slip=5.0, length=40e3,
+                          width=20e3)
+    uz = sources.fault_uplift(fault, X, Y)
+
+    class Quake(SWECase):
+        name = "quake"
+
+        def build(self):
+            depth0 = np.full((n, n), 2000.0)
+            depth, eta = sources.apply_seafloor_uplift(depth0, np.zeros_like(depth0), uz)
+            return SWEScene(x0=0.0, y0=0.0, dx=dx, dy=dx, depth=depth, eta=eta)
+
+    sim = SWESimulation(Quake(SWEParams(t_end=300.0)), str(tmp_path / "q"), quiet=True)
+    res = sim.run()
+    assert res.summary["status"] == "ok"
+    assert uz.max() > 0.5 and uz.min() < 0                    # thrust: uplift and subsidence
+    v0 = np.sum(res.scene.eta + res.scene.depth)
+    assert abs(np.sum(res.state["D"]) - v0) / v0 < 1e-12
+    assert np.abs(res.state["eta"]).max() < 0.8 * np.abs(uz).max()
+    assert np.isfinite(res.maps["arrival_time"]).sum() > np.sum(uz > res.summary["arrival_threshold_m"])
