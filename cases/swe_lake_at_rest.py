@@ -1,4 +1,4 @@
-"""Lake at rest over irregular bathymetry with islands (Level-0 well-balancing check): 8,000 cells, ~2 s.
+"""Lake at rest over irregular bathymetry with islands (Level-0 well-balancing check): 8,000 cells, ~3 s.
 
 A still lake (eta = 0) over a rough bottom with three islands that rise above the water, Manning friction,
 open boundaries on the left and right and walls at the bottom and top. The exact solution stays at rest;

@@ -1,4 +1,4 @@
-"""Solitary-wave run-up on a 1:19.85 plane beach, H/d = 0.019 (NTHMP BP1/BP4): 1D strip, ~20 s at dx = 0.0125 d.
+"""Solitary-wave run-up on a 1:19.85 plane beach, H/d = 0.019 (NTHMP BP1/BP4): 1D strip, ~15 s at dx = 0.0125 d.
 
 Synolakis (1987) canonical problem: still depth d offshore of the toe X0 = d cot(beta), a plane beach
 h = x tan(beta) shoreward (x positive offshore, x = 0 the still shoreline, as in the BP1 files), and a

@@ -158,3 +158,12 @@ CASE = BadGrid
     r = _run(str(case), "--out", str(tmp_path / "o"), *sets)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert "Traceback" not in r.stderr and words in r.stderr
+
+
+def test_list_shows_the_swe_cases_with_their_titles():
+    r = _run("--list")
+    assert r.returncode == 0
+    lines = {ln.split()[0]: ln for ln in r.stdout.splitlines() if ln.strip()}
+    for name, word in (("swe_lake_at_rest", "Lake at rest"), ("swe_plane_beach", "plane beach"),
+                       ("swe_thacker", "paraboloid"), ("swe_okushiri", "Monai")):
+        assert word in lines[name]

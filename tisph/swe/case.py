@@ -119,7 +119,8 @@ class SWEScene:
 
 
 class SWECase(Case):
-    """Base of Level-0 cases: ``scripts/run.py`` runs them with :class:`SWESimulation`."""
+    # Base of Level-0 cases: ``scripts/run.py`` runs them with SWESimulation (``make_simulation``). No class
+    # docstring on purpose: run.py --list shows the first line of the case module's docstring.
     name = "swe_case"
     Params = SWEParams
 
