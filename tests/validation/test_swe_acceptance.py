@@ -38,15 +38,15 @@ def test_plane_beach_runup_law_and_profiles(tmp_out):
 
 
 @pytest.mark.xfail(strict=False, reason="the lab run-up (0.077) and the run-up law (0.0890) differ by 15 %; "
-                                        "a run within 5 % of the law is 10.9 % above the lab value (measured)")
+                                        "the run 0.7 % from the law is 14.8 % above the lab value (measured)")
 def test_plane_beach_runup_vs_lab(tmp_out):
     _need("nthmp_bp04", "Lab_runup.txt")
     m = run_case("swe_plane_beach", tmp_out).summary["metrics"]
     assert m["runup_lab_rel_error"] <= 0.05
 
 
-@pytest.mark.xfail(strict=False, reason="first-order moving shoreline: measured slope error 7.9 % and shoreline "
-                                        "error 4 cells at dx = 0.02 after one period (issue: 2 % and 2 cells)")
+@pytest.mark.xfail(strict=False, reason="first-order moving shoreline: measured slope error 5.5 % and shoreline "
+                                        "error 3 cells at dx = 0.02 after one period (issue: 2 % and 2 cells)")
 def test_thacker_one_period(tmp_out):
     m = run_case("swe_thacker", tmp_out).summary["metrics"]
     assert m["slope_rel_error"] <= 0.02
