@@ -58,7 +58,7 @@ class SWELakeAtRest(SWECase):
 
     def probes(self):
         p = self.params
-        return [Probe("g_centre", (0.5 * p.dx * (p.nx - 1), 0.5 * p.dx * (p.ny - 1)), kind="eta")]
+        return [Probe("g_centre", (0.5 * p.dx * (p.nx - 1), 0.5 * p.dx * (p.ny - 1)), kind="elevation")]
 
     def metrics(self, run):
         s = run.state

@@ -93,7 +93,7 @@ class SWEOkushiri(SWECase):
                         inflow_lines=lines)
 
     def probes(self):
-        return [Probe(n, xy, kind="eta") for n, xy in GAUGES.items()]
+        return [Probe(n, xy, kind="elevation") for n, xy in GAUGES.items()]
 
     def runup(self, run):
         p = self.params

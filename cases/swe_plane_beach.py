@@ -121,7 +121,7 @@ class SWEPlaneBeach(SWECase):
     def probes(self):
         p = self.params
         y = 0.5 * p.dx_over_d * p.d * (p.ny - 1)
-        return [Probe("x_d_0.25", (0.25 * p.d, y), kind="eta"), Probe("x_d_9.95", (9.95 * p.d, y), kind="eta")]
+        return [Probe("x_d_0.25", (0.25 * p.d, y), kind="elevation"), Probe("x_d_9.95", (9.95 * p.d, y), kind="elevation")]
 
     # ------------------------------------------------------------------ post-processing
     def _ref(self):

@@ -94,7 +94,7 @@ class SWEThacker(SWECase):
         return [self.params.t_end]
 
     def probes(self):
-        return [Probe("centre", (0.0, 0.0), kind="eta"), Probe("x0.5", (0.5, 0.0), kind="eta")]
+        return [Probe("centre", (0.0, 0.0), kind="elevation"), Probe("x0.5", (0.5, 0.0), kind="elevation")]
 
     def metrics(self, run):
         p = self.params

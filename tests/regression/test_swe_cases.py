@@ -97,7 +97,14 @@ def test_okushiri_coarse_with_snapshots_and_record(tmp_out):
     import h5py
     with h5py.File(os.path.join(tmp_out, "snapshots", "swe_snapshots.h5")) as f:
         np.testing.assert_allclose(f["t"][:], [0, 5, 10, 15, 20], atol=1e-9)
-        assert f["eta"].shape == (5, 197, 122)
+        assert f["eta"].shape == (5, 122, 197)          # (t, y, x): x fastest
+        eta_last = f["eta"][-1]
+    np.testing.assert_allclose(eta_last, res.state["eta"].T, atol=1e-6)   # float32 copy of the final state
+    import xml.etree.ElementTree as ET
+    root = ET.parse(os.path.join(tmp_out, "snapshots", "swe_snapshots.xdmf")).getroot()
+    grids = root.findall(".//Grid[@GridType='Uniform']")
+    assert [float(g.find("Time").get("Value")) for g in grids] == pytest.approx([0, 5, 10, 15, 20])
+    assert grids[0].find("Topology").get("Dimensions") == "122 197"
     from tisph.swe.inflow import InflowRecord
     with InflowRecord.open(os.path.join(tmp_out, "inflow_x4.h5")) as r:
         assert len(r.times) == 41 and np.max(np.diff(r.s)) <= 0.01 + 1e-12

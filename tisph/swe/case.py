@@ -2,7 +2,7 @@
 
 A Level-0 case subclasses :class:`SWECase` (itself a :class:`tisph.case.Case`), gives a ``Params`` dataclass
 derived from :class:`SWEParams` and implements ``build() -> SWEScene``; ``probes()`` returns gauges
-(``Probe(name, (x, y), kind="eta")``, metres), ``metrics(run)`` and ``plots(run, plot_dir)`` work on the
+(``Probe(name, (x, y), kind="elevation")``, metres), ``metrics(run)`` and ``plots(run, plot_dir)`` work on the
 :class:`tisph.swe.simulation.SWERunResult`. ``scripts/run.py`` sees ``make_simulation`` on the class and runs
 the case with :class:`tisph.swe.simulation.SWESimulation` (same output folder contract as the SPH cases).
 """

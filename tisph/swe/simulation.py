@@ -10,7 +10,8 @@ and the map PNGs.
 
 Outputs in the run folder: ``summary.json``, ``probes.csv``, ``maps.npz`` (x, y, depth, eta_max,
 max_inundation_depth (NaN off land), max_depth, arrival_time (s, NaN: never)), ``plots/`` (maps + the case's
-figures), ``snapshots/swe_snapshots.h5`` (x, y, depth, t, eta/u/v (T, nx, ny)) and ``inflow_<name>.h5``
+figures), ``snapshots/swe_snapshots.h5`` (x, y, depth, t, eta/u/v (T, ny, nx), x fastest) with an XDMF sidecar
+``swe_snapshots.xdmf`` for ParaView, and ``inflow_<name>.h5``
 (:mod:`tisph.swe.inflow`).
 """
 from __future__ import annotations
@@ -170,6 +171,8 @@ class SWESimulation:
             self.captures[tc] = {"t": self.t, "eta": s["eta"], "D": s["D"], "M": Ma, "N": Na}
 
     def _snapshot(self):
+        """Append eta, u, v (cell centres, M and N time-aligned) to snapshots/swe_snapshots.h5, stored as
+        (T, ny, nx) so that x varies fastest (the XDMF sidecar written at the end opens it in ParaView)."""
         import h5py
         s, Ma, Na = self._aligned()
         D = s["D"]
@@ -182,9 +185,10 @@ class SWESimulation:
             os.makedirs(folder, exist_ok=True)
             self.snap = h5py.File(os.path.join(folder, "swe_snapshots.h5"), "w")
             f = self.snap
-            f["x"], f["y"], f["depth"] = self.scene.x, self.scene.y, self.depth
+            f.attrs["layout"] = "eta[t, j, i] at x = x[i], y = y[j] (x fastest); u, v depth-averaged, m/s"
+            f["x"], f["y"], f["depth"] = self.scene.x, self.scene.y, self.depth.T
             f.create_dataset("t", shape=(0,), maxshape=(None,), dtype="f8")
-            shp = (self.scene.nx, self.scene.ny)
+            shp = (self.scene.ny, self.scene.nx)
             for k in ("eta", "u", "v"):
                 f.create_dataset(k, shape=(0,) + shp, maxshape=(None,) + shp, dtype="f4", chunks=(1,) + shp,
                                  compression="gzip", compression_opts=1)
@@ -193,8 +197,34 @@ class SWESimulation:
         f["t"].resize((k + 1,))
         f["t"][k] = self.t
         for name, a in (("eta", s["eta"]), ("u", u), ("v", v)):
-            f[name].resize((k + 1,) + a.shape)
-            f[name][k] = a
+            f[name].resize((k + 1,) + a.T.shape)
+            f[name][k] = a.T
+
+    def _write_xdmf(self, times):
+        """snapshots/swe_snapshots.xdmf: a temporal collection of 2D co-rectilinear grids whose attributes are
+        hyperslabs of the HDF5 datasets (ParaView/VisIt open it with the XDMF reader)."""
+        sc = self.scene
+        ny, nx = sc.ny, sc.nx
+        grids = []
+        for k, t in enumerate(times):
+            attrs = []
+            for name in ("eta", "u", "v"):
+                attrs.append(
+                    f'<Attribute Name="{name}" AttributeType="Scalar" Center="Node"><DataItem ItemType="HyperSlab" '
+                    f'Dimensions="{ny} {nx}" Type="HyperSlab"><DataItem Dimensions="3 3" Format="XML">{k} 0 0 1 1 1 '
+                    f'1 {ny} {nx}</DataItem><DataItem Dimensions="{len(times)} {ny} {nx}" NumberType="Float" '
+                    f'Precision="4" Format="HDF">swe_snapshots.h5:/{name}</DataItem></DataItem></Attribute>')
+            attrs.append(f'<Attribute Name="depth" AttributeType="Scalar" Center="Node"><DataItem Dimensions="{ny} {nx}" '
+                         f'NumberType="Float" Precision="8" Format="HDF">swe_snapshots.h5:/depth</DataItem></Attribute>')
+            grids.append(f'<Grid Name="t{k}" GridType="Uniform"><Time Value="{t:.9g}"/>'
+                         f'<Topology TopologyType="2DCoRectMesh" Dimensions="{ny} {nx}"/>'
+                         f'<Geometry GeometryType="ORIGIN_DXDY"><DataItem Dimensions="2" Format="XML">{sc.y0!r} {sc.x0!r}'
+                         f'</DataItem><DataItem Dimensions="2" Format="XML">{sc.dy!r} {sc.dx!r}</DataItem></Geometry>'
+                         + "".join(attrs) + "</Grid>")
+        xml = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain><Grid Name="swe" GridType="Collection" '
+               'CollectionType="Temporal">' + "\n".join(grids) + "</Grid></Domain></Xdmf>\n")
+        with open(os.path.join(self.out_dir, "snapshots", "swe_snapshots.xdmf"), "w") as fh:
+            fh.write(xml)
 
     def _progress(self, t0, force=False):
         if self.quiet:
@@ -309,8 +339,10 @@ class SWESimulation:
         for r in self.records:
             r.close()
         if self.snap is not None:
+            times = self.snap["t"][:]
             self.snap.close()
             self.snap = None
+            self._write_xdmf(times)
         setup = self._setup_s
         if setup is not None and self.step_count > 1:
             base = self._timers_at_setup
