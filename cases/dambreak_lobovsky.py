@@ -46,6 +46,7 @@ class Params(ISPHParams):
     epsilon: float = 0.0
     les: bool = True
     clip_negative_pressure: bool = True   # violent free-surface flow: no tension (README, method notes)
+    lost_particles: str = "remove"        # spray that leaves the box is counted in n_lost, the run goes on
     probe_every: float = 0.0     # every step
     L: float = 1.61              # tank length (x)
     W: float = 0.15              # tank width (y)
@@ -105,8 +106,8 @@ class DamBreakLobovsky(Case):
                                     (-t, y0 - t, -t), (p.L + t, y1 + t, p.tank()),
                                     wet_box=((0, y0, 0), (p.L, y1, p.tank())))
         # the tank is open: a jet may rise above its walls and fall back, it is lost only when it leaves
-        # the tank's footprint; the neighbour grid reaches 1 m above the walls
-        sc.box_hi = np.array([p.L + t, y1 + t, p.tank() + 1.0])
+        # the tank's footprint; the neighbour grid reaches 2.5 m above the walls (spray at coarse d0)
+        sc.box_hi = np.array([p.L + t, y1 + t, p.tank() + 2.5])
         sc.fluid_region = lambda x: ((x[:, 0] >= 0) & (x[:, 0] <= p.L) & (x[:, 1] >= y0) & (x[:, 1] <= y1)
                                      & (x[:, 2] >= 0))
         tg = p.gate_thickness or t

@@ -70,4 +70,10 @@ if ! have tisph taichi h5py meshio matplotlib pytest scipy libigl; then
   echo "[setup] installing tisph and its dependencies"
   pipq --no-build-isolation -e ".[test]"
 fi
+# 5. optional: Okada (1985) DC3D for Level-0 fault sources (needs gfortran; its tests skip without it)
+if ! have okada-wrapper && command -v gfortran >/dev/null 2>&1; then
+  echo "[setup] installing okada-wrapper (optional)"
+  "$VPY" -m pip install -q --disable-pip-version-check "okada-wrapper>=24.6" >/dev/null 2>&1 \
+    || echo "[setup] okada-wrapper did not build; Okada sources and their tests are skipped"
+fi
 echo "[setup] environment ready: $VENV"

@@ -101,6 +101,8 @@ class ISPHParams:
     impermeability: float = 0.0      # share of the normal velocity into a wall removed per step (Neumann)
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
     wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it
+    lost_particles: str = "stop"  # a fluid particle leaving the domain box: "stop" the run or "remove" it
+    lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     les: bool = False
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5
@@ -152,6 +154,7 @@ class ISPHParams:
         cfg = ISPHConfig(d0=self.d0, dt=self.effective_dt(), rho0=self.rho0, nu=self.nu, h_factor=self.h_factor,
                          alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
                          wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les, cs=self.cs,
+                         lost_particles=self.lost_particles, lost_fraction_max=self.lost_fraction_max,
                          pressure_gradient=self.pressure_gradient)
         errs += cfg.validate()
         return errs

@@ -6,8 +6,10 @@ class Kind(IntEnum):
     FLUID = 0   # water particle, unknown of the PPE
     WALL = 1    # fixed or moving SGFGP wall particle on the regular grid inside a solid (distance d, normal n)
     VWM = 2     # virtual-wave-maker cell particle (boundary particle with prescribed velocity)
+    OUT = 3     # fluid particle that left the domain box (``lost_particles="remove"``): frozen, in no sum
 
 
 FLUID = int(Kind.FLUID)
 WALL = int(Kind.WALL)
 VWM = int(Kind.VWM)
+OUT = int(Kind.OUT)

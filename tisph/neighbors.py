@@ -18,7 +18,8 @@ particle's neighbour list is in increasing index order; the PPE assembly relies 
 CSR columns.
 
 Particles outside the grid box are clamped into the edge cells (distances stay exact) and counted in
-``n_out_of_grid``; the run stops on them as lost particles.
+``n_out_of_grid`` (particles already flagged OUT excepted); the run stops on them as lost particles, or
+flags them OUT (``lost_particles="remove"``).
 """
 
 import math
@@ -27,7 +28,7 @@ import numpy as np
 import taichi as ti
 
 from . import backend
-from .kinds import FLUID, WALL
+from .kinds import FLUID, OUT, WALL
 
 
 class NeighborOverflow(RuntimeError):
@@ -85,7 +86,7 @@ class NeighborGrid:
                 s = (xi[d] - self.lo[d]) / self.cell
                 if s < 0 or s >= self.dims[d] or s != s:
                     out = 1
-            if out:
+            if out and self.ps.kind[i] != OUT:
                 ti.atomic_add(self.stats[2], 1)
             k = self.cell_id(self.cell_of(xi))
             self.key[i] = k

@@ -33,7 +33,7 @@ def test_hydrostatic_coarse(tmp_out):
                 "wall_time_s", "time_per_phase_s", "ksp", "versions", "threads", "metrics"):
         assert key in on_disk
     assert set(on_disk["time_per_phase_s"]) == {"neighbors", "predictor", "assemble", "solve", "corrector",
-                                                "other"}
+                                                "bodies", "other"}
     assert os.path.exists(os.path.join(tmp_out, "probes.csv"))
     assert os.path.exists(os.path.join(tmp_out, "plots", "pressure_vs_depth.png"))
 
@@ -75,9 +75,10 @@ def test_sgfgp_levels_agree_on_a_small_tank(tmp_path):
 
 
 def test_unstable_run_stops_with_reason_and_summary(tmp_out):
-    """The thesis' symmetric gradient (2.33) drifts on the resting tank and blows up within 0.5 s at d0 = 0.02;
-    the guard must stop it with a reason and a saved summary instead of writing garbage."""
-    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.6, pressure_gradient="symmetric")
+    """The thesis' symmetric gradient (2.33) drifts on the resting tank and blows up within 0.5 s at d0 = 0.02
+    (without the wall guard, which otherwise holds the drifting particles off the walls); the stability guard
+    must stop it with a reason and a saved summary instead of writing garbage."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.6, pressure_gradient="symmetric", wall_guard=False)
     res = sim.run()
     with open(os.path.join(tmp_out, "summary.json")) as fh:
         s = json.load(fh)

@@ -146,3 +146,13 @@ def test_levels_1_2_are_non_symmetric_and_consistent(tmp_path, level):
     prm = sim.params
     err = p - prm.rho0 * prm.g * (prm.H - z)
     assert np.max(np.abs(err)) < 0.01 * prm.rho0 * prm.g * prm.H
+
+
+def test_solver_follows_a_change_in_the_number_of_unknowns():
+    """Particles leaving (or entering) the domain change the PPE size between steps."""
+    s = PressureSolver()
+    for n in (6, 5, 7):
+        indptr = np.arange(n + 1, dtype=np.int32)
+        x = np.zeros(n)
+        r = s.solve(indptr, np.arange(n, dtype=np.int32), np.full(n, 2.0), np.ones(n), x, symmetric=True)
+        assert r.converged and np.allclose(x, 0.5)

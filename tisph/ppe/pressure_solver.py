@@ -103,6 +103,9 @@ class PressureSolver:
         A.setOption(PETSc.Mat.Option.SYMMETRIC, bool(symmetric))
         bv = PETSc.Vec().createWithArray(b, comm=self.comm)
         xv = PETSc.Vec().createWithArray(x, comm=self.comm)
+        if self._mat is not None and self._mat.getSize() != A.getSize():
+            # the number of unknowns changed (particles removed or created): PETSc needs a fresh set-up
+            self.ksp.reset()
         self.ksp.setOperators(A)
         self.ksp.solve(bv, xv)
         reason = int(self.ksp.getConvergedReason())

@@ -24,6 +24,8 @@ class ISPHConfig:
     impermeability: float = 0.0      # share of the normal velocity into a wall removed per step (Neumann)
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve (tensile instability control)
     wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it
+    lost_particles: str = "stop"  # a fluid particle leaving the domain box: "stop" the run or "remove" it
+    lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
     max_neighbors: int | None = None
@@ -67,6 +69,10 @@ class ISPHConfig:
             errs.append(f"surface_offset must lie in [0, 1] d0 (got {self.surface_offset})")
         if self.pressure_gradient not in ("symmetric", "corrected"):
             errs.append(f"pressure_gradient must be symmetric or corrected (got {self.pressure_gradient!r})")
+        if self.lost_particles not in ("stop", "remove"):
+            errs.append(f"lost_particles must be stop or remove (got {self.lost_particles!r})")
+        if not 0.0 <= self.lost_fraction_max <= 1.0:
+            errs.append("lost_fraction_max must lie in [0, 1]")
         if not 0.0 < self.cs <= 1.0:
             errs.append(f"cs (Smagorinsky constant) must lie in (0, 1] (got {self.cs})")
         if self.rho0 <= 0 or self.nu < 0:

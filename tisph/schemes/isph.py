@@ -58,9 +58,9 @@ the pressure correction, the normal speed of a fluid particle toward each wall n
 limited to what keeps it d0/4 off that surface at the end of the step (a rest lattice sits at d0/2, so
 hydrostatics are unchanged). It removes only the speed that would penetrate, acts on the particle that
 would penetrate, and leaves the pressure to the PPE: the dam break at d0 = 0.02 then runs to t* = 7 with
-sensor peaks of p* = 5. The corrector uses the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) for the
-wall neighbours of level-0 rows and of Dirichlet (surface) rows, i.e. the wall pressure that the particle's
-own PPE row assumed; rows of levels 1/2 use the mapped wall pressure (3.13), as their PPE does.
+sensor peaks of p* = 5. (Using the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) for the wall
+neighbours in the corrector as well was tried and dropped: it breaks the resting tank, 24 % bottom error
+after 0.2 s at d0 = 0.02; the corrector uses the mapped wall pressure (3.13).)
 
 Free-surface Dirichlet value
 ----------------------------
@@ -81,7 +81,7 @@ import taichi as ti
 
 from .. import backend
 from ..kernels import cubic_dwdr, cubic_w, lattice_gradient_moment
-from ..kinds import FLUID, WALL
+from ..kinds import FLUID, OUT, WALL
 from .config import ISPHConfig
 
 MAX_BODIES = 16
@@ -135,6 +135,8 @@ class ISPHScheme:
         self.ksp_iterations = []
         self.max_courant = 0.0
         self.last_max_speed = 0.0
+        self.n_removed = 0                                     # fluid particles flagged OUT
+        self.n_fluid0 = ps.n_fluid() if ps.n else 0
 
     # ------------------------------------------------------------------ buffers
     def _alloc_csr(self, nrows, nnz):
@@ -614,11 +616,6 @@ class ISPHScheme:
                     gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
                     V = self.ps.m[j] / self.rho0
                     pj = self.ps.p[j]
-                    if self.ps.kind[j] == WALL:
-                        # the wall pressure this pair's PPE row used: the level-0 closure (all rows at
-                        # level 0; Dirichlet rows at every level, whose particles have no PPE row)
-                        if ti.static(self.cfg.sgfgp_level == 0) or self.ps.surface[i] == 1:
-                            pj = self.ps.p[i] + self.rho0 * self.neumann(i, j).dot(-xij)
                     gsym += V * (self.ps.p[i] + pj) * gradW                    # (2.33), rho = rho0
                     if ti.static(self.corrected_gradient):
                         gdif += V * (pj - self.ps.p[i]) * gradW
@@ -659,6 +656,24 @@ class ISPHScheme:
         ti.sync()
         self.timers[phase] += time.perf_counter() - t0
         return out
+
+    @ti.kernel
+    def remove_out_of_grid(self, n: ti.i32, lo: ti.types.vector(3, float), hi: ti.types.vector(3, float)) -> ti.i32:
+        """Flag fluid particles outside the grid box OUT (frozen where they left; no kernel sums them)."""
+        cnt = 0
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                out = 0
+                for d in ti.static(range(3)):
+                    xd = self.ps.x[i][d]
+                    if xd < lo[d] or xd > hi[d] or xd != xd:
+                        out = 1
+                if out == 1:
+                    self.ps.kind[i] = OUT
+                    self.ps.v[i] = ti.Vector([0.0, 0.0, 0.0])
+                    self.ps.p[i] = 0.0
+                    cnt += 1
+        return cnt
 
     # ------------------------------------------------------------------ moving bodies
     @ti.kernel
@@ -709,9 +724,25 @@ class ISPHScheme:
         self.grid.update()
         ti.sync()
         self.timers["neighbors"] += time.perf_counter() - t0
-        if self.grid.n_out_of_grid > 0:
+        if self.grid.n_out_of_grid > 0 and self.cfg.lost_particles == "remove":
+            k = self.remove_out_of_grid(self.ps.n, ti.Vector(self.grid.lo_np.tolist()),
+                                        ti.Vector((self.grid.lo_np + self.grid.dims_np * self.grid.cell).tolist()))
+            self.n_removed += int(k)
+            if self.n_removed > self.cfg.lost_fraction_max * max(1, self.n_fluid0):
+                raise StepFailure(f"{self.n_removed} fluid particles left the domain box by t = {self.t:.6g} s, "
+                                  f"more than lost_fraction_max = {self.cfg.lost_fraction_max:g} of the fluid")
+        elif self.grid.n_out_of_grid > 0:
+            x = self.ps.x.to_numpy()[: self.ps.n]
+            v = self.ps.v.to_numpy()[: self.ps.n]
+            lo, hi = self.grid.lo_np, self.grid.lo_np + self.grid.dims_np * self.grid.cell
+            out = np.nonzero(np.any((x < lo) | (x > hi), axis=1))[0]
+            where = ""
+            if len(out):
+                k = out[0]
+                where = (f"; e.g. at x = ({x[k, 0]:.3f}, {x[k, 1]:.3f}, {x[k, 2]:.3f}) m with "
+                         f"v = ({v[k, 0]:.2f}, {v[k, 1]:.2f}, {v[k, 2]:.2f}) m/s")
             raise StepFailure(f"{self.grid.n_out_of_grid} particles left the domain box at t = {self.t:.6g} s "
-                              "(the flow is unstable or the box is too small)")
+                              f"(the flow is unstable or the box is too small){where}")
         t0 = time.perf_counter()
         # body velocity and acceleration at the middle of the step: the pressure p^{n+1} accelerates the
         # fluid from v^n to v^{n+1}, so the Neumann term carries the wall acceleration of that interval

@@ -230,6 +230,7 @@ class Simulation:
             "fluid_particle_steps_per_s": float(fluid.sum() * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
             "memory_bytes_per_particle": self._memory_per_particle(n),
             "n_lost": int(n_lost),
+            "n_left_domain": int(sch.n_removed),
             "bodies": [{"name": b.name, "motion": b.motion.describe()} for b in self.scene.bodies],
             "metrics": {},
         }
@@ -256,6 +257,11 @@ class Simulation:
         return res
 
     def _lost(self, cols, n, fluid):
+        from ..kinds import OUT
+        n_out = int((cols["kind"][:n] == OUT).sum())
+        return n_out + self._lost_fluid(cols, n, fluid)
+
+    def _lost_fluid(self, cols, n, fluid):
         x = cols["x"][:n][fluid]
         bad = ~np.all(np.isfinite(x), axis=1)
         region = self.scene.fluid_region
