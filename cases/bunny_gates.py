@@ -30,6 +30,8 @@ class Params(ISPHParams):
     t_end: float = 3.0
     alpha: float = 0.01
     output_every: float = 0.05
+    clip_negative_pressure: bool = True   # falling water and splash: no tension
+    lost_particles: str = "remove"        # splash that leaves the box is counted in n_lost, the run goes on
     L: float = 0.3
     W: float = 0.3
     H: float = 0.2                  # depth of the water held above the gates
@@ -80,6 +82,7 @@ class BunnyGates(BunnyStatic):
             mot = Linear((sgn * p.gate_speed, 0.0, 0.0), 0.0, travel / p.gate_speed)
             append_body(sc, slab, Body(name, mot), p.d0, p.h_factor, (x0, 0.0, p.gate_z - t), (x1, p.W, p.gate_z))
         self.top = top
+        sc.box_hi = np.array([p.L + t, p.W + t, top + 1.5])       # room for splash above the walls
         ctr = 0.5 * (lo + hi)
         pts = {}
         for name, u in POINT_DIRECTIONS.items():

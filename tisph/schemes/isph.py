@@ -158,11 +158,14 @@ class ISPHScheme:
             rho = self.ps.m[i] * cubic_w(0.0, h)
             c = ti.Vector([0.0, 0.0, 0.0])
             count = 1
+            nfl = 0
             for k in range(self.ps.nbr_count[i]):
                 j = self.grid.nbr[i, k]
                 xij = self.ps.x[i] - self.ps.x[j]
                 r = xij.norm()
                 rho += self.ps.m[j] * cubic_w(r, h)
+                if self.ps.kind[j] == FLUID:
+                    nfl += 1
                 if self.ps.kind[j] != WALL or self.wet[j] == 1:
                     count += 1
                     if r > 1e-12 * h:
@@ -170,7 +173,8 @@ class ISPHScheme:
             self.ps.rho[i] = rho
             if self.ps.kind[i] == FLUID:
                 surf = 0
-                if count < self.n_fs:
+                # a particle with no fluid neighbour (a droplet against a wall) has an empty PPE row: Dirichlet
+                if count < self.n_fs or nfl == 0:
                     surf = 1
                 self.ps.surface[i] = surf
                 if surf == 1:
