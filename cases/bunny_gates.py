@@ -3,7 +3,8 @@
 The bunny (``stanford_bunny/bun_zipper.ply`` through the data registry, z-up, holes closed) stands on the
 floor of a 0.3 x 0.3 m tank. Above it a 0.20 m deep layer of water rests on two horizontal gate plates
 (moving wall bodies) that slide apart along x at constant speed and leave through the end walls; the water
-falls onto the bunny and settles. The pressure at six points on the bunny's surface, averaged over the last
+falls onto the bunny and settles. The gates leave through slots in the end walls (no tank wall particles
+in the gates' height range there), so that a moving gate never overlaps the tank's wall band. The pressure at six points on the bunny's surface, averaged over the last
 ``average_window`` seconds, is compared with hydrostatics under the settled free surface (measured by four
 water-level gauges): ``p_points_max_rel_error``. ``n_penetrated`` counts fluid particles inside the bunny
 or the tank walls at the end. Snapshots for ParaView every ``output_every`` s (default 0.05 s).
@@ -74,6 +75,13 @@ class BunnyGates(BunnyStatic):
                                (-t, -t, -t), (p.L + t, p.W + t, top), wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
         self.n_removed = sc.notes["n_fluid_enclosed_removed"]
+        # slots in the end walls through which the gates leave: no tank wall particle there, so that a gate
+        # passing through never overlaps the tank's own wall band (the slot is above the settled water)
+        xw, zw = sc.wall_x[:, 0], sc.wall_x[:, 2]
+        slot = ((zw > p.gate_z - t) & (zw < p.gate_z) & ((xw < 0) | (xw > p.L))
+                & (sc.wall_x[:, 1] > 0) & (sc.wall_x[:, 1] < p.W))
+        sc.wall_x, sc.wall_d, sc.wall_n = sc.wall_x[~slot], sc.wall_d[~slot], sc.wall_n[~slot]
+        self.n_slot = int(slot.sum())
         travel = p.L / 2 + t                       # each gate leaves the tank through its end wall
         for name, x0, x1, sgn in (("gate_left", 0.0, p.L / 2, -1.0), ("gate_right", p.L / 2, p.L, 1.0)):
             # a slab longer than the tank along y so that only its upper, lower and inner faces are wetted

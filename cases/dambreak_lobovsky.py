@@ -178,7 +178,11 @@ class DamBreakLobovsky(Case):
         out["impact_t_error"] = float(ts[hit[0]] - EXP_IMPACT_T) if len(hit) else None
         if abs(p.H - 0.3) > 1e-9:
             return out                               # the data are for H = 0.3 m only
-        sens, band, gauges = self._exp()
+        try:
+            sens, band, gauges = self._exp()
+        except data.DataError as exc:                # run without the comparison, say why
+            out["reference_data"] = f"not compared: {exc}"
+            return out
         sel = (ts >= 2.0) & (ts <= 7.0)
         if sel.any():
             lo = np.interp(ts[sel], band[:, 0], band[:, 1])
@@ -217,7 +221,12 @@ class DamBreakLobovsky(Case):
         p = self.params
         ts, pst, hst = self._series(run)
         have_data = abs(p.H - 0.3) < 1e-9
-        sens, band, gauges = self._exp() if have_data else ({}, None, {})
+        sens, band, gauges = {}, None, {}
+        if have_data:
+            try:
+                sens, band, gauges = self._exp()
+            except data.DataError:
+                have_data = False
         paths = []
         fig, axs = plt.subplots(5, 1, figsize=(8, 12), sharex=True)
         for ax, k in zip(axs, SENSOR_FILES):

@@ -792,6 +792,12 @@ class ISPHScheme:
         if st[1] > 0:
             raise StepFailure(f"NaN velocity in {int(st[1])} particles at t = {self.t:.6g} s")
         if courant > cfg.courant_max:
+            x = self.ps.x.to_numpy()[:n]
+            v = self.ps.v.to_numpy()[:n]
+            kind = self.ps.kind.to_numpy()[:n]
+            sp = np.where(kind == FLUID, np.linalg.norm(v, axis=1), -1.0)
+            k = int(np.argmax(sp))
             raise StepFailure(f"time step too large (Courant {courant:.3g} > {cfg.courant_max:g} at "
-                              f"t = {self.t:.6g} s, |v|max = {self.last_max_speed:.3g} m/s); reduce dt")
+                              f"t = {self.t:.6g} s, |v|max = {self.last_max_speed:.3g} m/s at x = "
+                              f"({x[k, 0]:.3f}, {x[k, 1]:.3f}, {x[k, 2]:.3f}) m); reduce dt")
         return res
