@@ -103,6 +103,7 @@ class ISPHParams:
     wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it
     lost_particles: str = "stop"  # a fluid particle leaving the domain box: "stop" the run or "remove" it
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
+    wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     les: bool = False
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5

@@ -26,6 +26,7 @@ class ISPHConfig:
     wall_guard: bool = True       # limit the normal speed toward a wall: no particle within d0/4 of it
     lost_particles: str = "stop"  # a fluid particle leaving the domain box: "stop" the run or "remove" it
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
+    wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
     max_neighbors: int | None = None

@@ -125,6 +125,7 @@ class ISPHScheme:
         self.impermeability = float(cfg.impermeability)
         self.quarter_d0 = 0.25 * cfg.d0
         self.wall_guard = bool(cfg.wall_guard)
+        self.guard_gap = float(cfg.wall_guard_gap) * cfg.d0
         self.clip_negative = bool(cfg.clip_negative_pressure)
         self.cs_delta2 = (cfg.cs * cfg.d0) ** 2                # (Cs Delta)^2, Delta = d0 (2.39)
         # CSR buffers (host arrays the kernels fill in place; grown on demand)
@@ -640,7 +641,7 @@ class ISPHScheme:
                             un = (vnew - vw).dot(nn)
                             if un > 0.0:
                                 gap = (self.ps.x[j] - self.ps.x[i]).dot(nn) - self.ps.d[j]
-                                lim = ti.max(gap - self.quarter_d0, 0.0) / dt
+                                lim = ti.max(gap - self.guard_gap, 0.0) / dt
                                 if un > lim:
                                     vnew -= (un - lim) * nn
                 self.ps.a[i] = (vnew - self.ps.v[i]) / dt
