@@ -1,4 +1,4 @@
-"""Dam break with a lifted gate against Lobovsky et al. 2014 (thesis 3.3.2); 27,000 fluid particles at d0 = 0.01, ~15 min.
+"""Dam break with a lifted gate against Lobovsky et al. 2014 (thesis 3.3.2); 27,000 fluid particles at d0 = 0.01, ~21 min on 2 cores.
 
 Tank 1.610 x 0.150 x 0.600 m; a water column 0.600 m long and H = 0.3 m deep held by a gate that is lifted
 at the experiment's median speed (thesis: 3.46 m/s for H = 0.3 m, 4.53 m/s for H = 0.6 m) from t = 0.
