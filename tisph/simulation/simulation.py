@@ -8,8 +8,6 @@ calls named callbacks on schedules: ``progress`` (stderr, about every 2 s of wal
 """
 from __future__ import annotations
 
-import json
-import math
 import os
 import sys
 import time
@@ -20,6 +18,7 @@ import numpy as np
 from .. import backend
 from ..case import params_to_dict
 from ..io import metadata
+from ..io.run_output import loop_phases, write_probes, write_summary
 from ..io.snapshots import SnapshotWriter
 from ..kernels import lattice_kernel_sum
 from ..kinds import FLUID, WALL
@@ -202,15 +201,8 @@ class Simulation:
         n = self.ps.n
         its = np.array(sch.ksp_iterations or [0])
         setup = getattr(self, "_setup_s", None)
-        if setup is not None and sch.step_count > 1:
-            base = self._timers_at_setup
-            phases = {k: v - base.get(k, 0.0) for k, v in sch.timers.items()}
-            loop_wall, loop_steps = wall - setup, sch.step_count - 1
-        else:
-            setup = 0.0 if setup is None else setup
-            phases = dict(sch.timers)
-            loop_wall, loop_steps = wall, sch.step_count
-        phases["other"] = max(0.0, loop_wall - sum(phases.values()))
+        phases, setup, loop_wall, loop_steps = loop_phases(sch.timers, getattr(self, "_timers_at_setup", {}), setup,
+                                                           wall, sch.step_count)
         fluid = cols["kind"][:n] == FLUID
         n_lost = self._lost(cols, n, fluid)
         summary = {
@@ -252,8 +244,7 @@ class Simulation:
                 os.makedirs(plot_dir, exist_ok=True)
                 summary["plots"] = [os.path.relpath(p, self.out_dir) for p in self.case.plots(res, plot_dir)]
         finally:
-            with open(os.path.join(self.out_dir, "summary.json"), "w") as fh:
-                json.dump(_jsonable(summary), fh, indent=2)
+            write_summary(os.path.join(self.out_dir, "summary.json"), summary)
         return res
 
     def _lost(self, cols, n, fluid):
@@ -278,25 +269,5 @@ class Simulation:
         return float(ps_b + nbr_b + csr_b + sch_b)
 
     def _write_probes(self, t, values):
-        path = os.path.join(self.out_dir, "probes.csv")
-        names = list(values)
-        with open(path, "w") as fh:
-            fh.write(",".join(["t"] + names) + "\n")
-            for k in range(len(t)):
-                fh.write(",".join([f"{t[k]:.9g}"] + [f"{values[nm][k]:.9g}" for nm in names]) + "\n")
+        write_probes(os.path.join(self.out_dir, "probes.csv"), t, values)
 
-
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, (np.floating,)):
-        o = float(o)
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    return o

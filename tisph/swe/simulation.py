@@ -16,7 +16,6 @@ figures), ``snapshots/swe_snapshots.h5`` (x, y, depth, t, eta/u/v (T, ny, nx), x
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -29,6 +28,7 @@ import taichi as ti
 from .. import backend
 from ..case import CaseError, params_to_dict
 from ..io import metadata
+from ..io.run_output import loop_phases, write_probes, write_summary
 from .inflow import InflowLineWriter, StaggeredSampler
 from .model import BC_KINDS, SIDES, SWEModel
 
@@ -344,15 +344,8 @@ class SWESimulation:
             self.snap = None
             self._write_xdmf(times)
         setup = self._setup_s
-        if setup is not None and self.step_count > 1:
-            base = self._timers_at_setup
-            phases = {k: v - base.get(k, 0.0) for k, v in self.timers.items()}
-            loop_wall, loop_steps = wall - setup, self.step_count - 1
-        else:
-            setup = 0.0 if setup is None else setup
-            phases = dict(self.timers)
-            loop_wall, loop_steps = wall, self.step_count
-        phases["other"] = max(0.0, loop_wall - sum(phases.values()))
+        phases, setup, loop_wall, loop_steps = loop_phases(self.timers, getattr(self, "_timers_at_setup", {}), setup,
+                                                           wall, self.step_count)
         n_cells = sc.nx * sc.ny
         state = self.model.state()
         maps = self.model.maps()
@@ -396,17 +389,11 @@ class SWESimulation:
                 paths = map_plots(res, plot_dir) + list(self.case.plots(res, plot_dir) or [])
                 summary["plots"] = [os.path.relpath(q, self.out_dir) for q in paths]
         finally:
-            with open(os.path.join(self.out_dir, "summary.json"), "w") as fh:
-                json.dump(_jsonable(summary), fh, indent=2)
+            write_summary(os.path.join(self.out_dir, "summary.json"), summary)
         return res
 
     def _write_probes(self, t, values):
-        path = os.path.join(self.out_dir, "probes.csv")
-        names = list(values)
-        with open(path, "w") as fh:
-            fh.write(",".join(["t"] + names) + "\n")
-            for k in range(len(t)):
-                fh.write(",".join([f"{t[k]:.9g}"] + [f"{values[nm][k]:.9g}" for nm in names]) + "\n")
+        write_probes(os.path.join(self.out_dir, "probes.csv"), t, values)
 
     def describe(self) -> str:
         sc = self.scene
@@ -451,20 +438,3 @@ def map_plots(res: SWERunResult, plot_dir: str) -> list:
         out.append(path)
     return out
 
-
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.floating):
-        o = float(o)
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    return o
