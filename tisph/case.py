@@ -36,6 +36,8 @@ class Scene:
     fluid_region: callable = None       # x (N,3) -> bool mask of allowed fluid positions (lost check)
     wall_body: np.ndarray | None = None     # per wall particle: index into ``bodies`` or -1 (fixed)
     bodies: list = field(default_factory=list)   # tisph.motion.Body (prescribed translations)
+    wavemaker: object = None            # tisph.vwm.WaveMakerSpec (or a list): virtual wave makers (chapter 4)
+    fluid_v: np.ndarray | None = None   # initial fluid velocity (N, 3) or (3,); None: at rest
     notes: dict = field(default_factory=dict)
 
 
@@ -46,7 +48,12 @@ class Probe:
     kind ``pressure`` (Pa): SPH interpolation of fluid and wall-mapped pressures at ``point``, or the mean
     over a disk of ``radius`` with unit ``normal`` (a flush-mounted sensor face);
     kind ``elevation`` (m): free-surface height at (point[0], point[1]), searched over ``z_range``;
-    kind ``velocity`` (m/s): fluid velocity at ``point`` (columns NAME_u, NAME_v, NAME_w).
+    kind ``velocity`` (m/s): fluid velocity at ``point`` (columns NAME_u, NAME_v, NAME_w);
+    kind ``box``: the fluid particles inside the box from ``point`` to ``box_hi``: their count (NAME_count) and
+    total water head sum_i (p_i/(rho0 g) + |v_i|^2/(2 g) + z_i) (NAME_head, m) (thesis 4.6);
+    kind ``vwm_recorder``: a Level-0 record for a virtual wave maker on ``plane`` (a tisph.vwm.InflowPlane),
+    written to ``vwm_record_NAME.h5`` at every probe time (velocity and water level at the cells; with
+    ``layers`` > 0 also the pressure in the cells and ``layers`` transition layers, for version 1).
     """
     name: str
     point: tuple
@@ -54,6 +61,9 @@ class Probe:
     radius: float = 0.0
     normal: tuple | None = None
     z_range: tuple | None = None
+    box_hi: tuple | None = None
+    plane: object = None
+    layers: int = 0
 
 
 class Case:
@@ -105,6 +115,7 @@ class ISPHParams:
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     les: bool = False
+    vwm_divergence: bool = True   # wave-maker cells' prescribed velocity enters div(v*)
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5
     output_every: float = 0.0     # snapshot interval (s); 0: none

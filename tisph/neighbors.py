@@ -17,6 +17,11 @@ Because particles are sorted by cell and the cell ranges are visited in increasi
 particle's neighbour list is in increasing index order; the PPE assembly relies on this to emit sorted
 CSR columns.
 
+Removal: a particle of kind GONE (removed by the virtual wave maker) gets the key of a sentinel cell past
+the last one, so the sort moves it behind every live particle; ``update`` then shortens the live count
+``ps.n`` by the number of GONE particles before the lists are built. A VWM cell particle (d = 0, so its
+"marker" is itself) gets the same all-kinds list as an active wall particle.
+
 Particles outside the grid box are clamped into the edge cells (distances stay exact) and counted in
 ``n_out_of_grid`` (particles already flagged OUT excepted); the run stops on them as lost particles, or
 flags them OUT (``lost_particles="remove"``).
@@ -28,7 +33,7 @@ import numpy as np
 import taichi as ti
 
 from . import backend
-from .kinds import FLUID, OUT, WALL
+from .kinds import FLUID, GONE, OUT, VWM, WALL
 
 
 class NeighborOverflow(RuntimeError):
@@ -56,11 +61,12 @@ class NeighborGrid:
         self.dims = ti.Vector(dims.tolist(), dt=ti.i32)
         self.key = ti.field(ti.i32, shape=cap)
         self.new_index = ti.field(ti.i32, shape=cap)
-        self.cell_count = ti.field(ti.i32, shape=self.n_cells)
-        self.cell_start = ti.field(ti.i32, shape=self.n_cells + 1)
+        self.cell_count = ti.field(ti.i32, shape=self.n_cells + 1)     # + the GONE sentinel cell
+        self.cell_start = ti.field(ti.i32, shape=self.n_cells + 2)
         self.nbr = ti.field(ti.i32, shape=(cap, self.max_neighbors))
         self.active = ti.field(ti.i32, shape=cap)   # non-fluid particle inside some fluid support
-        self.stats = ti.field(ti.i32, shape=3)  # 0: overflow count, 1: max neighbours, 2: out of grid
+        self.stats = ti.field(ti.i32, shape=4)  # 0 overflow count, 1 max neighbours, 2 out of grid, 3 GONE
+        self.n_gone = 0
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -76,9 +82,10 @@ class NeighborGrid:
 
     @ti.kernel
     def _count(self, n: ti.i32):
-        for c in range(self.n_cells):
+        for c in range(self.n_cells + 1):
             self.cell_count[c] = 0
         self.stats[2] = 0
+        self.stats[3] = 0
         for i in range(n):
             xi = self.ps.x[i]
             out = 0
@@ -86,20 +93,23 @@ class NeighborGrid:
                 s = (xi[d] - self.lo[d]) / self.cell
                 if s < 0 or s >= self.dims[d] or s != s:
                     out = 1
-            if out and self.ps.kind[i] != OUT:
+            if out and self.ps.kind[i] != OUT and self.ps.kind[i] != GONE:
                 ti.atomic_add(self.stats[2], 1)
             k = self.cell_id(self.cell_of(xi))
+            if self.ps.kind[i] == GONE:
+                k = self.n_cells
+                ti.atomic_add(self.stats[3], 1)
             self.key[i] = k
             ti.atomic_add(self.cell_count[k], 1)
 
     @ti.kernel
     def _scan_scatter(self, n: ti.i32):
         ti.loop_config(serialize=True)
-        for c in range(self.n_cells):
+        for c in range(self.n_cells + 1):
             if c == 0:
                 self.cell_start[0] = 0
             self.cell_start[c + 1] = self.cell_start[c] + self.cell_count[c]
-        for c in range(self.n_cells):
+        for c in range(self.n_cells + 1):
             self.cell_count[c] = 0
         ti.loop_config(serialize=True)
         for i in range(n):
@@ -139,7 +149,7 @@ class NeighborGrid:
         # SGFGP markers X_J = x_j - d_j n_j (3.9) of the active wall particles: list of every particle
         # within 2h of the marker (fluid and solid), so the wall mapping needs no second grid search.
         for i in range(n):
-            if self.ps.kind[i] == WALL and self.active[i] == 1:
+            if (self.ps.kind[i] == WALL or self.ps.kind[i] == VWM) and self.active[i] == 1:
                 xm = self.ps.x[i] - self.ps.d[i] * self.ps.nw[i]
                 c = self.cell_of(xm)
                 cnt = 0
@@ -203,6 +213,11 @@ class NeighborGrid:
         self._count(n)
         self._scan_scatter(n)
         self.ps.permute(self.new_index)       # the lists and the CSR columns rely on cell-sorted particles
+        gone = int(self.stats[3])
+        if gone:
+            n -= gone                         # GONE particles now sit behind the live ones: drop them
+            self.ps.n = n
+            self.n_gone += gone
         st = self._fill(n)
         self.n_out_of_grid = int(st[2])
         self.max_count = int(st[1])

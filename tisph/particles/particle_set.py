@@ -2,12 +2,19 @@
 
 Particles ``0 .. n-1`` are live; the order is free (the neighbour grid sorts them by cell each step
 through a stable permutation, :meth:`permute`), so code must never assume fluid particles come first.
-``pid`` is a stable particle id that survives reordering (and, later, creation and removal).
+``pid`` is a stable particle id that survives reordering, creation and removal (ids are never reused).
+
+Creation and removal without reallocation (the virtual wave maker): the set has a fixed ``capacity``
+sized by whoever builds it (the wave maker computes an upper bound of what it can create); kernels
+append with :meth:`init_particle` at ``n + k``; a particle is removed by setting its kind to ``GONE``,
+and the next neighbour sort moves every GONE particle behind the live ones and shortens ``n``
+(:meth:`tisph.neighbors.NeighborGrid.update`), so removal costs nothing extra and the lists stay right.
 
 Glossary (DESIGN/STYLE): x position, v velocity, a last acceleration (v^{n+1}-v^n)/dt, p pressure,
 rho numerical density <rho>_i = sum_j m_j W_ij, m mass, kind (:class:`tisph.kinds.Kind`),
 d / nw wall distance and unit normal from the fluid into the solid (WALL only), body (moving-wall id),
-surface 1 for free-surface particles (Dirichlet), row = PPE unknown index of a fluid particle or -1.
+surface 1 for free-surface particles (Dirichlet), row = PPE unknown index of a fluid particle or -1,
+cell = wave-maker slot (row * 3 + column) of a VWM particle or -1.
 """
 
 import numpy as np
@@ -21,7 +28,7 @@ from ..kinds import FLUID
 class ParticleSet:
     VEC_FIELDS = ("x", "v", "a", "nw")
     SCALAR_FIELDS = ("p", "rho", "m", "d")
-    INT_FIELDS = ("kind", "body", "surface", "pid", "row", "nbr_count")
+    INT_FIELDS = ("kind", "body", "surface", "pid", "row", "nbr_count", "cell")
 
     def __init__(self, capacity: int):
         if capacity <= 0:
@@ -67,10 +74,30 @@ class ParticleSet:
         cols["pid"][sl] = np.arange(self.next_pid, self.next_pid + k)
         cols["row"][sl] = -1
         cols["nbr_count"][sl] = 0
+        cols["cell"][sl] = -1
         self.n += k
         self.next_pid += k
         self.from_numpy(cols)
         return sl
+
+    @ti.func
+    def init_particle(self, i, x, v, kind, m, cell, pid):
+        """Fill slot i (a kernel appending at n + k; the caller counts and raises n)."""
+        self.x[i] = x
+        self.v[i] = v
+        self.a[i] = ti.Vector([0.0, 0.0, 0.0])
+        self.nw[i] = ti.Vector([0.0, 0.0, 0.0])
+        self.p[i] = 0.0
+        self.rho[i] = 0.0
+        self.m[i] = m
+        self.d[i] = 0.0
+        self.kind[i] = kind
+        self.body[i] = -1
+        self.surface[i] = 0
+        self.pid[i] = pid
+        self.row[i] = -1
+        self.nbr_count[i] = 0
+        self.cell[i] = cell
 
     # ----------------------------------------------------------------- host views
     def to_numpy(self, names=None) -> dict:

@@ -27,6 +27,8 @@ class ISPHConfig:
     lost_particles: str = "stop"  # a fluid particle leaving the domain box: "stop" the run or "remove" it
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
+    vwm_divergence: bool = True      # wave-maker cells' prescribed velocity enters div(v*)
+    vwm_version: int = 0             # wave-maker cells in the scene: 0 none, 1 or 2 (set by the simulation)
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
     max_neighbors: int | None = None

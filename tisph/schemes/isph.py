@@ -81,7 +81,7 @@ import taichi as ti
 
 from .. import backend
 from ..kernels import cubic_dwdr, cubic_w, lattice_gradient_moment
-from ..kinds import FLUID, OUT, WALL
+from ..kinds import FLUID, OUT, VWM, WALL
 from .config import ISPHConfig
 
 MAX_BODIES = 16
@@ -93,7 +93,7 @@ class StepFailure(RuntimeError):
 
 @ti.data_oriented
 class ISPHScheme:
-    PHASES = ("neighbors", "predictor", "assemble", "solve", "corrector", "bodies")
+    PHASES = ("neighbors", "predictor", "assemble", "solve", "corrector", "bodies", "wavemaker")
 
     def __init__(self, ps, grid, cfg: ISPHConfig, solver):
         self.ps, self.grid, self.cfg, self.solver = ps, grid, cfg, solver
@@ -107,6 +107,13 @@ class ISPHScheme:
         self.body_dx = ti.Vector.field(3, dtype=f, shape=MAX_BODIES)   # displacement over the step
         self.nu_t = ti.field(dtype=f, shape=cap)               # Smagorinsky eddy viscosity (LES)
         self.fw = ti.Vector.field(3, dtype=f, shape=cap)       # WALL: Neumann vector f_J (p_j - p_i = rho0 f.dx)
+        self.alpha_w = ti.field(dtype=f, shape=cap)            # FLUID: share of alpha (wave-maker layers A, B)
+        self.alpha_w.fill(1.0)
+        self.vwm = []                                          # tisph.vwm.VirtualWaveMaker list (set_wavemaker)
+        # wave-maker cell particles: 0 none, 2 SGFGP level-0 closure (version 2), 1 Level-0 pressure (version 1)
+        self.vwm_version = int(getattr(cfg, "vwm_version", 0))
+        self.vwm_dirichlet = self.vwm_version == 1
+        self.vwm_div = bool(getattr(cfg, "vwm_divergence", True))
         self.bodies = []                                       # tisph.motion.Body, index = ps.body
         self.stats = ti.field(dtype=f, shape=2)                # 0 max speed, 1 NaN count
         # constants frozen into the kernels
@@ -310,6 +317,11 @@ class ISPHScheme:
                     F = r * cubic_dwdr(r, h) / (r * r + self.eta2)
                     lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
                 self.vs[i] = self.ps.v[i] + dt * (lap + self.g)       # (2.26)
+            elif self.ps.kind[i] == VWM:
+                # a cell's v* is its velocity at t^n plus the gravity predictor: v*_j = U^{n+1} + dt (g - a)
+                # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
+                # so a resting or uniformly moving fluid next to the cells has no spurious divergence
+                self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.ps.a[i])
             else:
                 self.vs[i] = self.ps.v[i]
         for i in range(n):
@@ -317,7 +329,9 @@ class ISPHScheme:
             if self.ps.kind[i] == FLUID:
                 for k in range(self.ps.nbr_count[i]):
                     j = self.grid.nbr[i, k]
-                    if self.ps.kind[j] == FLUID:
+                    # fluid and wave-maker cells (boundary particles with prescribed velocity); walls enter
+                    # through the Neumann term only (module notes)
+                    if self.ps.kind[j] == FLUID or (ti.static(self.vwm_div) and self.ps.kind[j] == VWM):
                         xij = self.ps.x[i] - self.ps.x[j]
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
@@ -347,7 +361,8 @@ class ISPHScheme:
     def ppe_source(self, i):
         """-(right-hand side of (2.47)): -(rho0/dt div(v*)_i + alpha (rho0 - <rho^n>_i)/dt^2)."""
         dt = self.dt_
-        return -(self.rho0 / dt * self.div[i] + self.cfg.alpha * (self.rho0 - self.ps.rho[i]) / (dt * dt))
+        return -(self.rho0 / dt * self.div[i]
+                 + self.cfg.alpha * self.alpha_w[i] * (self.rho0 - self.ps.rho[i]) / (dt * dt))
 
     @ti.kernel
     def count_nnz(self, n: ti.i32, indptr: ti.types.ndarray(dtype=ti.i32, ndim=1)):
@@ -399,11 +414,15 @@ class ISPHScheme:
                                 indices[pos] = self.ps.row[j]
                                 data[pos] = -B
                                 pos += 1
-                        elif kj == WALL:
+                        elif kj == WALL or (kj == VWM and not ti.static(self.vwm_dirichlet)):
                             # SGFGP level 0 with the marker offset: p_j = p_i + rho0 f.(x_j - x_i) (3.12)-(3.17)
                             fJ = self.neumann(i, j)
                             rhs += B * self.rho0 * fJ.dot(-xij)
                             diag += eps * B
+                        elif kj == VWM:
+                            # version 1: the cell particle carries the Level-0 pressure (a known neighbour)
+                            diag += B
+                            rhs += B * self.ps.p[j]
                     if pos_diag < 0:
                         pos_diag = pos
                         indices[pos] = r_i
@@ -476,6 +495,14 @@ class ISPHScheme:
                                 J[pos] = self.ps.row[j]
                                 V[pos] = -B
                                 pos += 1
+                        elif kj == VWM:
+                            # wave-maker cells: level-0 closure (version 2) or Level-0 pressure (version 1)
+                            if ti.static(self.vwm_dirichlet):
+                                diag += B
+                                rhs += B * self.ps.p[j]
+                            else:
+                                rhs += B * self.rho0 * self.neumann(i, j).dot(-xij)
+                                diag += eps * B
                         elif kj == WALL and B > 0.0:
                             # p_j = sum_k w_k (p_k + rho0 f.(x_j - x_k)) / sum_k w_k   (3.13)-(3.14)
                             XJ = self.marker(j)
@@ -569,9 +596,13 @@ class ISPHScheme:
     def wall_pressure(self, n: ti.i32):
         h = self.h
         for j in range(n):
-            if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
+            kj = self.ps.kind[j]
+            # wave-maker cells (d = 0: the marker is the particle itself) like walls, unless version 1 gave
+            # them the Level-0 pressure
+            is_wall = kj == WALL or (kj == VWM and not ti.static(self.vwm_dirichlet))
+            if is_wall and self.grid.active[j] == 0:
                 self.ps.p[j] = 0.0
-            elif self.ps.kind[j] == WALL:
+            elif is_wall:
                 XJ = self.marker(j)
                 sw = 0.0
                 sp = 0.0
@@ -722,12 +753,18 @@ class ISPHScheme:
         self.wall_velocity(self.ps.n)
         self.density_and_surface(self.ps.n)
 
+    def set_wavemaker(self, makers):
+        for vwm in makers:
+            if self.vwm_version != vwm.version:
+                raise ValueError("the scheme was built for another wave-maker version (set cfg.vwm_version)")
+        self.vwm = list(makers)
+
     def step(self):
-        n = self.ps.n
         cfg = self.cfg
         t0 = time.perf_counter()
         self.grid.update()
         ti.sync()
+        n = self.ps.n                    # after the sort: particles removed by the wave maker are gone
         self.timers["neighbors"] += time.perf_counter() - t0
         if self.grid.n_out_of_grid > 0 and self.cfg.lost_particles == "remove":
             k = self.remove_out_of_grid(self.ps.n, ti.Vector(self.grid.lo_np.tolist()),
@@ -752,13 +789,22 @@ class ISPHScheme:
         # body velocity and acceleration at the middle of the step: the pressure p^{n+1} accelerates the
         # fluid from v^n to v^{n+1}, so the Neumann term carries the wall acceleration of that interval
         self._set_body_kinematics(self.t + 0.5 * cfg.dt)
+        t_vwm = 0.0
+        if self.vwm:
+            t1 = time.perf_counter()
+            self.alpha_w.fill(1.0)
+            for vwm in self.vwm:
+                vwm.set_kinematics(self.t, cfg.dt)
+            ti.sync()
+            t_vwm = time.perf_counter() - t1
+            self.timers["wavemaker"] += t_vwm
         self.wall_velocity(n)
         self.density_and_surface(n)
         if self.les:
             self.eddy_viscosity(n)
         self.predictor(n)
         ti.sync()
-        self.timers["predictor"] += time.perf_counter() - t0
+        self.timers["predictor"] += time.perf_counter() - t0 - t_vwm
         t0 = time.perf_counter()
         if self.cfg.sgfgp_level == 0:
             nrows, nnz = self._timed("assemble", self.assemble)
@@ -777,6 +823,9 @@ class ISPHScheme:
                               f"(t = {self.t + cfg.dt:.6g} s): {res.reason_name} after {res.iterations} iterations")
         t0 = time.perf_counter()
         self.scatter_solution(n, x0)
+        if self.vwm and self.vwm_dirichlet:
+            for vwm in self.vwm:                                 # version 1: layers I and II (4.2)-(4.3)
+                vwm.set_record_pressure(self.t + cfg.dt)
         self.wall_pressure(n)
         st = self.corrector(n)
         self.timers["corrector"] += time.perf_counter() - t0
@@ -785,6 +834,12 @@ class ISPHScheme:
             self._move_bodies(self.t, self.t + cfg.dt)
             ti.sync()
             self.timers["bodies"] += time.perf_counter() - t0
+        if self.vwm:
+            t1 = time.perf_counter()
+            for vwm in self.vwm:
+                vwm.advance(self.t, cfg.dt)
+            ti.sync()
+            self.timers["wavemaker"] += time.perf_counter() - t1
         self.t += cfg.dt
         self.step_count += 1
         self.last_max_speed = float(st[0])

@@ -52,7 +52,7 @@ def disk_points(center, normal, radius, n=19):
 class ProbeSet:
     """All probes of a case, sampled by one kernel over their sample points."""
 
-    def __init__(self, ps, grid, h, d0, rho0, probes, scheme=None):
+    def __init__(self, ps, grid, h, d0, rho0, probes, scheme=None, points=None):
         self.ps, self.grid, self.h, self.rho0 = ps, grid, float(h), float(rho0)
         self.scheme = scheme               # its Neumann vector f(k, j) carries pressures to wall sensors
         self.has_scheme = scheme is not None
@@ -79,6 +79,12 @@ class ProbeSet:
                 q = np.column_stack([np.full(nz, pr.point[0]), np.full(nz, pr.point[1]), zz])
             pts.append(q)
             self.slices.append(slice(start, start + len(q)))
+            start += len(q)
+        self.raw = slice(start, start)
+        if points is not None:                 # raw sample points (wave-maker recorder): see sample_raw
+            q = np.asarray(points, float).reshape(-1, 3)
+            pts.append(q)
+            self.raw = slice(start, start + len(q))
             start += len(q)
         self.m = start
         f = backend.float_type()
@@ -162,9 +168,15 @@ class ProbeSet:
             self.vel[q] = sv / swf if swf > 0 else ti.Vector([0.0, 0.0, 0.0])
             self.phi[q] = phi
 
+    def sample_raw(self):
+        """(pressure, velocity, fluid fraction) at the raw points given as ``points``."""
+        self._sample(self.m)
+        sl = self.raw
+        return self.pval.to_numpy()[sl], self.vel.to_numpy()[sl], self.phi.to_numpy()[sl]
+
     def sample(self) -> np.ndarray:
         """One row of probes.csv (in ``columns`` order)."""
-        if not self.m:
+        if not self.probes:
             return np.zeros(0)
         self._sample(self.m)
         pv, phi, vel = self.pval.to_numpy(), self.phi.to_numpy(), self.vel.to_numpy()

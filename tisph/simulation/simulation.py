@@ -26,6 +26,7 @@ from ..neighbors import NeighborGrid, NeighborOverflow, default_max_neighbors
 from ..particles import ParticleSet
 from ..schemes import ISPHConfig, ISPHScheme
 from ..schemes.isph import StepFailure
+from ..vwm import VirtualWaveMaker, VWMRecorder
 from .probes import ProbeSet
 
 
@@ -79,10 +80,25 @@ class Simulation:
         nf, nw = len(sc.fluid_x), len(sc.wall_x)
         if nf == 0:
             raise ValueError("the scene has no fluid particles")
-        self.ps = ParticleSet(nf + nw)
         cfg = self.cfg
+        specs = [] if sc.wavemaker is None else (list(sc.wavemaker) if isinstance(sc.wavemaker, (list, tuple))
+                                                 else [sc.wavemaker])
+        self.vwm_specs = specs
+        extra = 0
+        for spec in specs:
+            errs = spec.validate()
+            if errs:
+                raise ValueError("; ".join(errs))
+            if len({sp.version for sp in specs}) > 1:
+                raise ValueError("all wave makers of a scene must use the same version")
+            cfg.vwm_version = int(spec.version)
+            extra += VirtualWaveMaker.capacity_bound_for(spec, self.t_end, cfg.dt)
+        self.ps = ParticleSet(nf + nw + extra)
         self.mass = cfg.rho0 * cfg.d0 ** 3 / lattice_kernel_sum(cfg.h_factor)
-        self.ps.add(sc.fluid_x, FLUID, self.mass)
+        fv = None
+        if sc.fluid_v is not None:
+            fv = np.broadcast_to(np.asarray(sc.fluid_v, float), (nf, 3)).copy()
+        self.ps.add(sc.fluid_x, FLUID, self.mass, v=fv)
         if nw:
             self.ps.add(sc.wall_x, WALL, self.mass, d=sc.wall_d, nw=sc.wall_n)
             if sc.wall_body is not None:                 # moving-wall bodies (fixed walls: -1)
@@ -90,6 +106,12 @@ class Simulation:
                 b[nf:nf + nw] = sc.wall_body
                 self.ps.body.from_numpy(b)
         box_lo, box_hi = self._grid_box(sc)
+        for spec in specs:                               # the cells and their travel
+            pl = spec.plane
+            corners = pl.point(np.array([-4.0, 1.0, -4.0, 1.0]) * pl.d0, np.array([0, pl.width, pl.width, 0]),
+                               np.array([0, pl.height, 0, pl.height]))
+            box_lo = np.minimum(box_lo, corners.min(axis=0))
+            box_hi = np.maximum(box_hi, corners.max(axis=0))
         margin = 2.0 * cfg.support
         self.grid = NeighborGrid(self.ps, box_lo - margin, box_hi + margin,
                                  cfg.support, cfg.max_neighbors or default_max_neighbors(cfg.h_factor))
@@ -100,9 +122,39 @@ class Simulation:
         self.scheme = ISPHScheme(self.ps, self.grid, cfg, self.solver)
         if sc.bodies:
             self.scheme.set_bodies(sc.bodies)
+        bases = np.concatenate([[0], np.cumsum([3 * sp.plane.n_rows for sp in specs])]).astype(int)
+        self.vwm = [VirtualWaveMaker(self.ps, self.scheme, spec, self.mass, cfg.rho0, cfg.gravity, int(b))
+                    for spec, b in zip(specs, bases)]
+        if self.vwm:
+            self.scheme.set_wavemaker(self.vwm)
+            for vwm in self.vwm:
+                vwm.start(0.0)
         probes = case.probes()
-        self.probe_set = ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, probes, scheme=self.scheme)
-        self.probe_names = self.probe_set.columns
+        self.box_probes = [pr for pr in probes if pr.kind == "box"]
+        rec_probes = [pr for pr in probes if pr.kind == "vwm_recorder"]
+        csv_probes = [pr for pr in probes if pr.kind not in ("box", "vwm_recorder")]
+        for pr in self.box_probes:
+            if pr.box_hi is None or not np.all(np.asarray(pr.box_hi, float) > np.asarray(pr.point, float)):
+                raise ValueError(f"probe {pr.name}: a box probe needs box_hi above point in x, y and z")
+        self.probe_set = ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, csv_probes, scheme=self.scheme)
+        self.probe_names = list(self.probe_set.columns)
+        for pr in self.box_probes:
+            self.probe_names += [f"{pr.name}_count", f"{pr.name}_head"]
+        for k, vwm in enumerate(self.vwm):
+            self.probe_names += [c if k == 0 else f"{c}_{k}" for c in vwm.columns()]
+        if self.vwm:
+            self.probe_names.append("n_fluid")
+        self.recorders = []
+        for pr in rec_probes:
+            if pr.plane is None:
+                raise ValueError(f"probe {pr.name}: a vwm_recorder needs its plane (tisph.vwm.InflowPlane)")
+            os.makedirs(out_dir, exist_ok=True)
+
+            def factory(pts):
+                return ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, [], scheme=self.scheme,
+                                points=pts).sample_raw
+            self.recorders.append(VWMRecorder(os.path.join(out_dir, f"vwm_record_{pr.name}.h5"), pr.plane,
+                                              factory, pr.layers, cfg.rho0, cfg.g))
         self.probe_t = []
         self.probe_rows = []
         self.snapshots = SnapshotWriter(os.path.join(out_dir, "snapshots")) if self.output_every > 0 else None
@@ -128,9 +180,27 @@ class Simulation:
 
     # ---------------------------------------------------------------- callbacks
     def _sample_probes(self):
-        row = self.probe_set.sample()
+        row = list(self.probe_set.sample())
+        if self.box_probes:
+            n = self.ps.n
+            kind = self.ps.kind.to_numpy()[:n]
+            fl = kind == FLUID
+            x = self.ps.x.to_numpy()[:n][fl]
+            v = self.ps.v.to_numpy()[:n][fl]
+            p = self.ps.p.to_numpy()[:n][fl]
+            g = self.cfg.g
+            for pr in self.box_probes:
+                inside = np.all((x >= np.asarray(pr.point, float)) & (x < np.asarray(pr.box_hi, float)), axis=1)
+                head = p[inside] / (self.cfg.rho0 * g) + np.sum(v[inside] ** 2, axis=1) / (2 * g) + x[inside, 2]
+                row += [float(inside.sum()), float(head.sum())]
+        for vwm in self.vwm:
+            row += vwm.row()
+        if self.vwm:
+            row.append(float(self.ps.count(FLUID)))
+        for rec in self.recorders:
+            rec.record(self.scheme.t)
         self.probe_t.append(self.scheme.t)
-        self.probe_rows.append(row)
+        self.probe_rows.append(np.array(row))
 
     def _snapshot(self):
         self.snapshots.write(self.scheme.t, self.ps.to_numpy(), self.ps.n)
@@ -189,6 +259,8 @@ class Simulation:
                 print(f"[{self.case.name}] stopped: {reason}", file=sys.stderr, flush=True)
         finally:
             wall = time.perf_counter() - t_start
+            for rec in self.recorders:
+                rec.close()
             result = self._finish(status, reason, wall)
         return result
 
@@ -224,6 +296,9 @@ class Simulation:
             "n_lost": int(n_lost),
             "n_left_domain": int(sch.n_removed),
             "bodies": [{"name": b.name, "motion": b.motion.describe()} for b in self.scene.bodies],
+            "wavemakers": [{**sp.describe(), "created": int(vw.n_created), "removed": int(vw.n_removed)}
+                           for sp, vw in zip(self.vwm_specs, self.vwm)],
+            "capacity": int(self.ps.capacity),
             "metrics": {},
         }
         if reason:

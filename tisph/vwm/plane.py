@@ -1,0 +1,75 @@
+"""The inflow plane of a virtual wave maker: where its cells sit, in local coordinates.
+
+A plane is given by ``origin`` (a point at the bed end of the line: the first end of the inflow line at the
+bottom of the lowest cell row), the horizontal main-flow direction ``normal`` N_f (pointing *into* the
+Level-1 domain), the line length ``width`` and the height ``height`` covered by cell rows, and the cell
+size ``d0``. Local coordinates of a point x:
+
+    xi = (x - origin) . N_f      distance ahead of the plane (cells sit at xi < 0, the fluid at xi > 0)
+    s  = (x - origin) . e_s      along the line, e_s = e_z x N_f (to the left of N_f)
+    zl = (x - origin) . e_z      above the bottom of the lowest row
+
+Rows are (is, iz), is = 0 .. n_s - 1 along the line, iz = 0 .. n_z - 1 upward, index r = is * n_z + iz;
+a row's centre on the plane is origin + (is + 1/2) d0 e_s + (iz + 1/2) d0 e_z, and its three cells (columns
+c = 0, 1, 2, c = 0 on the water side) are at xi = L_r - (c + 1/2) d0, L_r the row's travel (4.1).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class InflowPlane:
+    origin: tuple
+    normal: tuple
+    width: float
+    height: float
+    d0: float
+
+    def __post_init__(self):
+        n = np.asarray(self.normal, float)
+        if n.shape != (3,) or abs(n[2]) > 1e-9 or np.linalg.norm(n) == 0:
+            raise ValueError("InflowPlane: normal must be a non-zero horizontal 3-vector (nx, ny, 0)")
+        self.n_f = n / np.linalg.norm(n)
+        self.e_z = np.array([0.0, 0.0, 1.0])
+        self.e_s = np.cross(self.e_z, self.n_f)
+        self.o = np.asarray(self.origin, float)
+        if not (self.d0 > 0 and self.width > 0 and self.height > 0):
+            raise ValueError("InflowPlane: d0, width and height must be positive")
+        self.n_s = int(round(self.width / self.d0))
+        self.n_z = int(round(self.height / self.d0))
+        for nm, v, k in (("width", self.width, self.n_s), ("height", self.height, self.n_z)):
+            if k < 1 or abs(v - k * self.d0) > 1e-6 * self.d0:
+                raise ValueError(f"InflowPlane: {nm} = {v} must be a whole number of cells of d0 = {self.d0}")
+
+    @property
+    def n_rows(self) -> int:
+        return self.n_s * self.n_z
+
+    def row_s_z(self):
+        """(s, zl) of every row centre, row order r = is * n_z + iz."""
+        i_s, i_z = np.meshgrid(np.arange(self.n_s), np.arange(self.n_z), indexing="ij")
+        return (i_s.ravel() + 0.5) * self.d0, (i_z.ravel() + 0.5) * self.d0
+
+    def point(self, xi, s, zl):
+        """Global coordinates of local (xi, s, zl) (arrays broadcast)."""
+        xi, s, zl = (np.asarray(a, float) for a in (xi, s, zl))
+        return self.o + xi[..., None] * self.n_f + s[..., None] * self.e_s + zl[..., None] * self.e_z
+
+    def local(self, x):
+        d = np.asarray(x, float) - self.o
+        return d @ self.n_f, d @ self.e_s, d @ self.e_z
+
+    def describe(self) -> dict:
+        return {"origin": [float(v) for v in self.o], "normal": [float(v) for v in self.n_f],
+                "width": float(self.width), "height": float(self.height), "d0": float(self.d0),
+                "n_s": self.n_s, "n_z": self.n_z}
+
+    def same_frame(self, other, tol=None) -> bool:
+        """True when ``other`` (a plane or a record's plane attributes) lies on the same plane and line."""
+        tol = tol or 1e-6 * max(self.d0, other.d0)
+        return (np.allclose(self.o, other.o, atol=tol) and np.allclose(self.n_f, other.n_f, atol=1e-9)
+                and math.isclose(self.width, other.width, abs_tol=tol))

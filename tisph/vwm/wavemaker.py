@@ -1,0 +1,356 @@
+"""The matrix-arrayed virtual wave maker (thesis chapter 4; METHOD.md "Virtual wave maker").
+
+Cells of size d0 on an :class:`~tisph.vwm.plane.InflowPlane`, three columns deep, one VWM particle per cell
+(kind VWM: a boundary particle with prescribed velocity). Each row r (one line position x one height) has
+its travel L_r, moved along the main-flow direction only (4.1):
+
+    L_r^{n+1} = L_r^n + dt U_lv0(t^{n+1/2}) . N_f,     |L_r| <= L_max = d0.
+
+* **inflow**: when L_r reaches d0, the front cell (column 0) releases its particle as a FLUID particle with
+  the current Level-0 velocity, the queue shifts one column toward the water and a new cell particle
+  enters at the back (column 2); L_r -= d0;
+* **outflow**: when L_r reaches -d0, the back cell wraps to the front (L_r += d0), and every fluid particle
+  that has moved into the wave maker (xi < L_r, behind the front face of the cells) is removed;
+* only rows whose centre lies below the local Level-0 water level are active; a row that falls dry loses
+  its three particles, a row that becomes wet gets three (at L_r = 0);
+* every cell particle of a row carries the row's Level-0 velocity U (full vector, uniform over depth for a
+  2D Level-0) and acceleration a = dU/dt; the Neumann vector of the SGFGP closure is f = g - a.
+
+Pressure (4.2):
+
+* **version 2** (default, 4.2.2): the cell particles take part in the PPE like SGFGP level-0 wall particles
+  (p_j = p_i + rho0 f.(x_j - x_i) in the assembly; for the gradient, the fluid pressures around the cell
+  carried to it with f); their velocity enters div(v*). The relaxation coefficient is alpha = 0 in
+  transition layer A (``layers_a`` = 2 cells ahead of the plane) and ramps linearly to alpha across layer B
+  (``layers_b`` = 3) (4.4)-(4.5). Only Level-0 velocity is needed.
+* **version 1** (4.2.1): the cell particles carry the Level-0 pressure as known (Dirichlet) neighbours of the
+  PPE; after the solve, fluid pressures in layer I (``layers_i`` = 5) are set to the Level-0 pressure and in
+  layer II (``layers_ii`` = 15) blended, p = w P_lv0 + (1 - w) p_sph, w = (L_II - l)/L_II (4.2)-(4.3).
+
+Capacity: the ParticleSet is sized once from an upper bound of what the wave maker can create over the run
+(:meth:`VirtualWaveMaker.capacity_bound`: for every row, the positive travel integrated from the record,
+over d0, plus the row's three cells), so no step reallocates; removed particles (kind GONE) are compacted
+away by the next neighbour sort.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import taichi as ti
+
+from .. import backend
+from ..kinds import FLUID, GONE, VWM
+from .plane import InflowPlane
+
+
+@dataclass
+class WaveMakerSpec:
+    """What a case hands the simulation (``Scene.wavemaker``)."""
+    plane: InflowPlane
+    source: object                      # a tisph.vwm.records.Level0Source
+    version: int = 2
+    layers_a: int = 2
+    layers_b: int = 3
+    layers_i: int = 5
+    layers_ii: int = 15
+    remove_depth: float = 0.0           # fluid at xi < L_r - remove_depth d0 (inside the front cell) is removed
+    notes: dict = field(default_factory=dict)
+
+    def validate(self):
+        errs = []
+        if self.version not in (1, 2):
+            errs.append(f"wave maker version must be 1 or 2 (got {self.version})")
+        for nm in ("layers_a", "layers_b", "layers_i", "layers_ii"):
+            if getattr(self, nm) < 0:
+                errs.append(f"{nm} must be >= 0")
+        if self.version == 1 and not getattr(self.source, "has_pressure", False):
+            errs.append("version 1 needs Level-0 pressure; the record has none (record with pressure, or use "
+                        "version 2)")
+        return errs
+
+    def describe(self):
+        return {"version": self.version, "plane": self.plane.describe(), "source": self.source.describe(),
+                "layers_a": self.layers_a, "layers_b": self.layers_b, "layers_i": self.layers_i,
+                "layers_ii": self.layers_ii}
+
+
+@ti.data_oriented
+class VirtualWaveMaker:
+    def __init__(self, ps, scheme, spec: WaveMakerSpec, mass: float, rho0: float, gravity, cell_base: int = 0):
+        errs = spec.validate()
+        if errs:
+            raise ValueError("; ".join(errs))
+        self.ps, self.scheme, self.spec = ps, scheme, spec
+        pl = spec.plane
+        self.plane = pl
+        self.d0 = float(pl.d0)
+        self.mass = float(mass)
+        self.rho0 = float(rho0)
+        self.g = np.asarray(gravity, float)
+        self.version = int(spec.version)
+        self.R = pl.n_rows
+        # several wave makers share the particle set: this one's cell ids are cell_base + r * 3 + c
+        self.cell_base = int(cell_base)
+        f = backend.float_type()
+        R = max(1, self.R)
+        self.base = ti.Vector.field(3, dtype=f, shape=R)       # row centre on the plane
+        self.L = ti.field(dtype=f, shape=R)
+        self.U = ti.Vector.field(3, dtype=f, shape=R)
+        self.A = ti.Vector.field(3, dtype=f, shape=R)
+        self.event = ti.field(dtype=ti.i32, shape=R)
+        self.active = ti.field(dtype=ti.i32, shape=R)
+        self.counter = ti.field(dtype=ti.i32, shape=4)       # 0 appended, 1 emitted, 2 fluid removed, 3 cells removed
+        self.nf = ti.Vector(list(pl.n_f), dt=f)
+        self.es = ti.Vector(list(pl.e_s), dt=f)
+        self.o = ti.Vector(list(pl.o), dt=f)
+        s, zl = pl.row_s_z()
+        self.row_s, self.row_z = s, zl
+        self.base.from_numpy(pl.point(np.zeros_like(s), s, zl))
+        self.L_np = np.zeros(self.R)
+        self.active_np = np.zeros(self.R, dtype=np.int32)
+        self.U_np = np.zeros((self.R, 3))
+        # running totals (probes.csv)
+        self.n_created = 0          # fluid particles released
+        self.n_removed = 0          # fluid particles removed
+        self.volume_flux = 0.0
+        self.momentum_flux = 0.0
+        self.events_in = 0
+        self.events_out = 0
+
+    # ----------------------------------------------------------------- capacity
+    @staticmethod
+    def capacity_bound_for(spec, t_end: float, dt: float) -> int:
+        """Upper bound of the particles the wave maker can add over [0, t_end]: per row, the positive
+        travel of (4.1) over d0 (each release needs a full d0 of it) plus one, and its three cells (a row
+        that falls dry and becomes wet again re-creates them: counted per wetting)."""
+        src, pl = spec.source, spec.plane
+        s, zl = pl.row_s_z()
+        tt = np.arange(int(round(t_end / dt)) + 1) * dt        # the step ends, as the run samples them
+        travel = np.zeros(pl.n_rows)
+        wettings = np.zeros(pl.n_rows)
+        ss = (np.arange(pl.n_s) + 0.5) * pl.d0
+        prev = None
+        for a, b in zip(tt[:-1], tt[1:]):
+            un = np.asarray(src.velocity(0.5 * (a + b), s, zl)) @ pl.n_f
+            travel += np.maximum(un, 0.0) * (b - a)
+            lev = np.asarray(src.level(b, ss))
+            wet = (zl.reshape(pl.n_s, pl.n_z) < lev[:, None]).ravel()
+            if prev is None:
+                wettings += wet
+            else:
+                wettings += wet & ~prev
+            prev = wet
+        return int(np.sum(np.ceil(travel / pl.d0) + 2) + 3 * np.sum(np.maximum(wettings, 1)))
+
+    # ----------------------------------------------------------------- host: row state
+    def _level0(self, t):
+        src = self.spec.source
+        u = np.asarray(src.velocity(t, self.row_s, self.row_z), float).reshape(self.R, 3)
+        lev = np.asarray(src.level(t, (np.arange(self.plane.n_s) + 0.5) * self.d0), float)
+        wet = (self.row_z.reshape(self.plane.n_s, self.plane.n_z) < lev[:, None]).ravel()
+        return u, wet.astype(np.int32)
+
+    def set_kinematics(self, t, dt):
+        """Before the pressure solve of the step [t, t + dt]: cell velocity U(t + dt/2), acceleration
+        dU/dt, the Neumann vector f = g - a and the fluid's relaxation factors (version 2)."""
+        u0, _ = self._level0(t)
+        u1, _ = self._level0(t + dt)
+        self.U_np, _ = self._level0(t + 0.5 * dt)
+        acc = (u1 - u0) / dt
+        self.U.from_numpy(self.U_np)
+        self.A.from_numpy(acc)
+        self._set_cells(self.ps.n, ti.Vector(list(self.g)))
+        if self.version == 2:
+            self._alpha_factors(self.ps.n, float(self.spec.layers_a * self.d0), float(self.spec.layers_b * self.d0),
+                                float(self.plane.width))
+
+    def start(self, t=0.0):
+        """Create the cells of the rows that are wet at t (L = 0)."""
+        _, wet = self._level0(t)
+        ev = np.where(wet == 1, 2, 0).astype(np.int32)
+        self.U_np, _ = self._level0(t)
+        self.U.from_numpy(self.U_np)
+        self.A.from_numpy(np.zeros((self.R, 3)))
+        self.L_np[:] = 0.0
+        self.L.from_numpy(self.L_np)
+        self.active_np = wet
+        self.active.from_numpy(wet)
+        self.event.from_numpy(ev)
+        self._apply(t)
+
+    def advance(self, t, dt):
+        """After the corrector of the step [t, t + dt]: travel (4.1), releases, wraps, wet/dry rows and
+        removal of fluid inside the wave maker."""
+        _, wet = self._level0(t + dt)
+        un = self.U_np @ self.plane.n_f
+        ev = np.zeros(self.R, dtype=np.int32)
+        was = self.active_np
+        on = (wet == 1) & (was == 0)
+        off = (wet == 0) & (was == 1)
+        keep = (wet == 1) & (was == 1)
+        L = self.L_np
+        L[keep] += dt * un[keep]
+        emit = keep & (L >= self.d0)
+        wrap = keep & (L <= -self.d0)
+        L[emit] -= self.d0
+        L[wrap] += self.d0
+        if np.any(np.abs(L[keep]) >= self.d0):
+            from ..schemes.isph import StepFailure
+            raise StepFailure("virtual wave maker: a row travelled more than d0 in one step (Level-0 velocity "
+                               "times dt > d0); reduce dt")
+        L[on] = 0.0
+        ev[emit] = 1
+        ev[wrap] = -1
+        ev[on] = 2
+        ev[off] = -2
+        self.events_in += int(emit.sum())
+        self.events_out += int(wrap.sum())
+        self.active_np = wet
+        act = wet == 1
+        area = self.d0 * self.d0
+        self.volume_flux = float(np.sum(un[act]) * area)
+        self.momentum_flux = float(self.rho0 * np.sum(un[act] * un[act]) * area)
+        self.L.from_numpy(L)
+        self.active.from_numpy(wet)
+        self.event.from_numpy(ev)
+        self._apply(t + dt)
+
+    def _apply(self, t):
+        n0 = self.ps.n
+        self.counter.from_numpy(np.zeros(4, dtype=np.int32))
+        self._update_cells(n0, self.ps.next_pid, float(self.spec.remove_depth * self.d0), float(self.plane.width),
+                           float(self.plane.height))
+        cnt = self.counter.to_numpy()
+        k = int(cnt[0])
+        if n0 + k > self.ps.capacity:
+            from ..schemes.isph import StepFailure
+            raise StepFailure(f"virtual wave maker: particle capacity {self.ps.capacity} exceeded")
+        self.ps.n = n0 + k
+        self.ps.next_pid += k
+        self.n_created += int(cnt[1])
+        self.n_removed += int(cnt[2])
+        if self.version == 1:
+            self.set_record_pressure(t, cells_only=True)
+
+    # ----------------------------------------------------------------- kernels
+    @ti.func
+    def cell_x(self, r, c):
+        return self.base[r] + (self.L[r] - (c + 0.5) * self.d0) * self.nf
+
+    @ti.kernel
+    def _update_cells(self, n: ti.i32, pid0: ti.i32, rm_depth: ti.f64, width: ti.f64, height: ti.f64):
+        d0 = self.d0
+        cb = ti.static(self.cell_base)
+        for i in range(n):
+            if self.ps.kind[i] == VWM and cb <= self.ps.cell[i] < cb + 3 * ti.static(self.R):
+                cid = self.ps.cell[i] - cb
+                r = cid // 3
+                c = cid % 3
+                ev = self.event[r]
+                if ev == -2:
+                    self.ps.kind[i] = GONE
+                    self.ps.cell[i] = -1
+                    ti.atomic_add(self.counter[3], 1)
+                else:
+                    if ev == 1:
+                        c -= 1
+                    elif ev == -1:
+                        c += 1
+                        if c == 3:
+                            c = 0
+                    if c < 0:
+                        # release (4.1): the front cell's particle becomes water at its place, L_old - d0/2
+                        self.ps.x[i] = self.base[r] + (self.L[r] + 0.5 * d0) * self.nf
+                        self.ps.kind[i] = FLUID
+                        self.ps.cell[i] = -1
+                        self.ps.v[i] = self.U[r]
+                        self.ps.a[i] = ti.Vector([0.0, 0.0, 0.0])
+                        self.ps.p[i] = 0.0
+                        ti.atomic_add(self.counter[1], 1)
+                    else:
+                        self.ps.cell[i] = cb + r * 3 + c
+                        self.ps.x[i] = self.cell_x(r, c)
+                        self.ps.v[i] = self.U[r]
+            elif self.ps.kind[i] == FLUID:
+                # fluid that has moved into the wave maker is removed
+                rel = self.ps.x[i] - self.o
+                xi = rel.dot(self.nf)
+                s = rel.dot(self.es)
+                if 0.0 <= s < width and xi < 0.0:
+                    zl = rel[2]
+                    ns = ti.min(int(ti.floor(s / d0)), ti.static(self.plane.n_s) - 1)
+                    iz = ti.min(ti.max(int(ti.floor(zl / d0)), 0), ti.static(self.plane.n_z) - 1)
+                    r = ns * ti.static(self.plane.n_z) + iz
+                    lim = -rm_depth
+                    if self.active[r] == 1:
+                        lim = self.L[r] - rm_depth
+                    if xi < lim:
+                        self.ps.kind[i] = GONE
+                        ti.atomic_add(self.counter[2], 1)
+        for r in range(self.R):
+            ev = self.event[r]
+            if ev == 1 or ev == 2:
+                c_first = 2 if ev == 1 else 0
+                for c in range(c_first, 3):
+                    k = ti.atomic_add(self.counter[0], 1)
+                    self.ps.init_particle(n + k, self.cell_x(r, c), self.U[r], VWM, self.mass, cb + r * 3 + c,
+                                         pid0 + k)
+                    self.ps.nw[n + k] = -self.nf
+                    self.ps.d[n + k] = 0.0
+
+    @ti.kernel
+    def _set_cells(self, n: ti.i32, g: ti.types.vector(3, ti.f64)):
+        cb = ti.static(self.cell_base)
+        for i in range(n):
+            if self.ps.kind[i] == VWM and cb <= self.ps.cell[i] < cb + 3 * ti.static(self.R):
+                r = (self.ps.cell[i] - cb) // 3
+                self.ps.v[i] = self.U[r]
+                self.ps.a[i] = self.A[r]
+                self.scheme.fw[i] = g - self.A[r]
+                self.scheme.wet[i] = 1
+
+    @ti.kernel
+    def _alpha_factors(self, n: ti.i32, la: ti.f64, lb: ti.f64, width: ti.f64):
+        for i in range(n):
+            w = 1.0
+            if self.ps.kind[i] == FLUID and self.scheme.alpha_w[i] > 0.0:
+                rel = self.ps.x[i] - self.o
+                xi = rel.dot(self.nf)
+                s = rel.dot(self.es)
+                if 0.0 <= s < width:
+                    if xi < la:
+                        w = 0.0                                   # layer A (4.4)
+                    elif xi < la + lb:
+                        w = (xi - la) / lb                        # layer B (4.5)
+            self.scheme.alpha_w[i] *= w           # several wave makers: the product (reset each step)
+
+    # ----------------------------------------------------------------- version 1: Level-0 pressure
+    def set_record_pressure(self, t, cells_only=False):
+        """Version 1: the cell particles (and, after the solve, the fluid in layers I and II) take the
+        Level-0 pressure (4.2)-(4.3)."""
+        n = self.ps.n
+        kind = self.ps.kind.to_numpy()[:n]
+        x = self.ps.x.to_numpy()[:n]
+        p = self.ps.p.to_numpy()
+        xi, s, zl = self.plane.local(x)
+        src = self.spec.source
+        cells = kind == VWM
+        if cells.any():
+            p[:n][cells] = src.pressure(t, xi[cells], s[cells], zl[cells])
+        if not cells_only:
+            l1 = self.spec.layers_i * self.d0
+            l2 = self.spec.layers_ii * self.d0
+            fl = (kind == FLUID) & (s >= 0) & (s < self.plane.width) & (xi >= 0) & (xi < l1 + l2)
+            if fl.any():
+                p0 = src.pressure(t, xi[fl], s[fl], zl[fl])
+                w = np.where(xi[fl] < l1, 1.0, (l2 - (xi[fl] - l1)) / l2 if l2 > 0 else 0.0)
+                p[:n][fl] = w * p0 + (1 - w) * p[:n][fl]
+        self.ps.p.from_numpy(p)
+
+    # ----------------------------------------------------------------- diagnostics
+    def columns(self):
+        return ["vwm_created", "vwm_removed", "vwm_volume_flux", "vwm_momentum_flux", "vwm_cells"]
+
+    def row(self):
+        return [float(self.n_created), float(self.n_removed), self.volume_flux, self.momentum_flux,
+                float(3 * int(self.active_np.sum()))]
