@@ -116,6 +116,8 @@ class ISPHParams:
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     les: bool = False
     vwm_divergence: bool = True   # wave-maker cells' prescribed velocity enters div(v*)
+    body_impermeability: float = 0.0  # moving bodies: share of the relative normal velocity removed per step
+    wall_divergence: str = "none"  # wall particles in div(v*) with v* = v_wall + dt (g - a): none, moving, all
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5
     output_every: float = 0.0     # snapshot interval (s); 0: none
@@ -167,6 +169,7 @@ class ISPHParams:
                          alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
                          wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les, cs=self.cs,
                          lost_particles=self.lost_particles, lost_fraction_max=self.lost_fraction_max,
+                         wall_divergence=self.wall_divergence,
                          pressure_gradient=self.pressure_gradient)
         errs += cfg.validate()
         return errs

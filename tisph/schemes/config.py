@@ -27,6 +27,8 @@ class ISPHConfig:
     lost_particles: str = "stop"  # a fluid particle leaving the domain box: "stop" the run or "remove" it
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
+    body_impermeability: float = 0.0  # moving bodies: share of the relative normal velocity removed per step
+    wall_divergence: str = "none"    # wall particles in div(v*): "none", "moving" (bodies only) or "all"
     vwm_divergence: bool = True      # wave-maker cells' prescribed velocity enters div(v*)
     vwm_version: int = 0             # wave-maker cells in the scene: 0 none, 1 or 2 (set by the simulation)
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
@@ -72,6 +74,8 @@ class ISPHConfig:
             errs.append(f"surface_offset must lie in [0, 1] d0 (got {self.surface_offset})")
         if self.pressure_gradient not in ("symmetric", "corrected"):
             errs.append(f"pressure_gradient must be symmetric or corrected (got {self.pressure_gradient!r})")
+        if self.wall_divergence not in ("none", "moving", "all"):
+            errs.append(f"wall_divergence must be none, moving or all (got {self.wall_divergence!r})")
         if self.lost_particles not in ("stop", "remove"):
             errs.append(f"lost_particles must be stop or remove (got {self.lost_particles!r})")
         if not 0.0 <= self.lost_fraction_max <= 1.0:

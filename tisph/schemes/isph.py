@@ -114,6 +114,7 @@ class ISPHScheme:
         self.vwm_version = int(getattr(cfg, "vwm_version", 0))
         self.vwm_dirichlet = self.vwm_version == 1
         self.vwm_div = bool(getattr(cfg, "vwm_divergence", True))
+        self.wall_div = {"none": 0, "moving": 1, "all": 2}[getattr(cfg, "wall_divergence", "none")]
         self.bodies = []                                       # tisph.motion.Body, index = ps.body
         self.stats = ti.field(dtype=f, shape=2)                # 0 max speed, 1 NaN count
         # constants frozen into the kernels
@@ -130,6 +131,7 @@ class ISPHScheme:
         self.corrected_gradient = cfg.pressure_gradient == "corrected"
         self.les = bool(cfg.les)
         self.impermeability = float(cfg.impermeability)
+        self.body_impermeability = float(getattr(cfg, "body_impermeability", 0.0))
         self.quarter_d0 = 0.25 * cfg.d0
         self.wall_guard = bool(cfg.wall_guard)
         self.guard_gap = float(cfg.wall_guard_gap) * cfg.d0
@@ -221,6 +223,14 @@ class ISPHScheme:
         f = g - a_wall, plus the projection's velocity term for a particle moving into the wall,
         beta max(0, (v_k - v_wall).n_j) / dt n_j (one-sided: fluid may leave a wall; see the module notes)."""
         f = self.fw[j]
+        if ti.static(self.body_impermeability > 0.0):
+            # moving bodies (pistons, plates): the projection's normal-velocity term on both sides, so that
+            # the fluid follows a retreating plate instead of opening a cavity behind it
+            if self.ps.body[j] >= 0:
+                nn = self.ps.nw[j]
+                vw = self.body_velocity(j) - 0.5 * self.dt_ * self.body_acceleration(j)
+                un = (self.ps.v[k] - vw).dot(nn)
+                f += (self.body_impermeability * un / self.dt_) * nn
         if ti.static(self.impermeability > 0.0):
             nn = self.ps.nw[j]
             vw = self.body_velocity(j) - 0.5 * self.dt_ * self.body_acceleration(j)
@@ -322,6 +332,11 @@ class ISPHScheme:
                 # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
                 # so a resting or uniformly moving fluid next to the cells has no spurious divergence
                 self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.ps.a[i])
+            elif self.ps.kind[i] == WALL:
+                # the same for wall particles (used in div(v*) when wall_divergence asks for them): the
+                # mapped velocity at t^{n+1/2} back to t^n plus dt (g - a_wall)
+                ab = self.body_acceleration(i)
+                self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * ab)
             else:
                 self.vs[i] = self.ps.v[i]
         for i in range(n):
@@ -331,7 +346,13 @@ class ISPHScheme:
                     j = self.grid.nbr[i, k]
                     # fluid and wave-maker cells (boundary particles with prescribed velocity); walls enter
                     # through the Neumann term only (module notes)
-                    if self.ps.kind[j] == FLUID or (ti.static(self.vwm_div) and self.ps.kind[j] == VWM):
+                    kj = self.ps.kind[j]
+                    use = kj == FLUID or (ti.static(self.vwm_div) and kj == VWM)
+                    if ti.static(self.wall_div == 2):
+                        use = use or kj == WALL
+                    elif ti.static(self.wall_div == 1):
+                        use = use or (kj == WALL and self.ps.body[j] >= 0)
+                    if use:
                         xij = self.ps.x[i] - self.ps.x[j]
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)

@@ -1,8 +1,8 @@
 """Probes sampled into probes.csv (SI units): wall pressure sensors, water-level gauges, velocity probes.
 
 * ``pressure`` (Pa) at a point in the fluid (no ``normal``): normalised (Shepard) SPH interpolation over
-  fluid particles and wall particles with their SGFGP-mapped pressure (3.13) (only walls inside some
-  fluid support carry one).
+  fluid particles, wall particles with their SGFGP-mapped pressure (3.13) (only walls inside some
+  fluid support carry one) and wave-maker cells with theirs.
   A **wall sensor** (a ``normal`` given: the wall's outward normal seen from the fluid; a point, or a disk of
   ``radius``) reads the pressure at the wall surface itself with the SGFGP mapping (3.13): the fluid
   pressures within 2h carried to the sensor point with the Neumann vector f of the nearest wall particle,
@@ -26,7 +26,7 @@ import taichi as ti
 
 from .. import backend
 from ..kernels import cubic_w
-from ..kinds import FLUID, WALL
+from ..kinds import FLUID, VWM, WALL
 
 KINDS = ("pressure", "elevation", "velocity")
 
@@ -125,7 +125,7 @@ class ProbeSet:
                     rng = self.grid.column_range(c, dx, dy)
                     for k in range(rng[0], rng[1]):
                         kk = self.ps.kind[k]
-                        if kk == FLUID or (kk == WALL and self.grid.active[k] == 1):
+                        if kk == FLUID or ((kk == WALL or kk == VWM) and self.grid.active[k] == 1):
                             r = (xq - self.ps.x[k]).norm()
                             if r < 2.0 * h:
                                 w = cubic_w(r, h)

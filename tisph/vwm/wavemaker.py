@@ -53,6 +53,8 @@ class WaveMakerSpec:
     layers_b: int = 3
     layers_i: int = 5
     layers_ii: int = 15
+    travel: str = "row"                 # "row": each row moves with its own velocity (4.1); "column": one
+    #                                     travel per line position (the wet rows' mean), a flat cell front
     remove_depth: float = 0.0           # fluid at xi < L_r - remove_depth d0 (inside the front cell) is removed
     notes: dict = field(default_factory=dict)
 
@@ -60,6 +62,8 @@ class WaveMakerSpec:
         errs = []
         if self.version not in (1, 2):
             errs.append(f"wave maker version must be 1 or 2 (got {self.version})")
+        if self.travel not in ("row", "column"):
+            errs.append(f"travel must be row or column (got {self.travel!r})")
         for nm in ("layers_a", "layers_b", "layers_i", "layers_ii"):
             if getattr(self, nm) < 0:
                 errs.append(f"{nm} must be >= 0")
@@ -99,7 +103,8 @@ class VirtualWaveMaker:
         self.A = ti.Vector.field(3, dtype=f, shape=R)
         self.event = ti.field(dtype=ti.i32, shape=R)
         self.active = ti.field(dtype=ti.i32, shape=R)
-        self.counter = ti.field(dtype=ti.i32, shape=4)       # 0 appended, 1 emitted, 2 fluid removed, 3 cells removed
+        # 0 appended, 1 emitted, 2 fluid removed, 3 cells removed, 4 fluid removed behind a dry row
+        self.counter = ti.field(dtype=ti.i32, shape=5)
         self.nf = ti.Vector(list(pl.n_f), dt=f)
         self.es = ti.Vector(list(pl.e_s), dt=f)
         self.o = ti.Vector(list(pl.o), dt=f)
@@ -112,6 +117,7 @@ class VirtualWaveMaker:
         # running totals (probes.csv)
         self.n_created = 0          # fluid particles released
         self.n_removed = 0          # fluid particles removed
+        self.n_removed_dry = 0      # of which behind a dry (inactive) row
         self.volume_flux = 0.0
         self.momentum_flux = 0.0
         self.events_in = 0
@@ -183,6 +189,12 @@ class VirtualWaveMaker:
         removal of fluid inside the wave maker."""
         _, wet = self._level0(t + dt)
         un = self.U_np @ self.plane.n_f
+        if self.spec.travel == "column":
+            # one travel per line position: the wet rows' mean normal velocity (a flat cell front)
+            U2 = un.reshape(self.plane.n_s, self.plane.n_z)
+            w2 = wet.reshape(self.plane.n_s, self.plane.n_z).astype(float)
+            mean = (U2 * w2).sum(axis=1) / np.maximum(w2.sum(axis=1), 1.0)
+            un = np.repeat(mean, self.plane.n_z)
         ev = np.zeros(self.R, dtype=np.int32)
         was = self.active_np
         on = (wet == 1) & (was == 0)
@@ -217,7 +229,7 @@ class VirtualWaveMaker:
 
     def _apply(self, t):
         n0 = self.ps.n
-        self.counter.from_numpy(np.zeros(4, dtype=np.int32))
+        self.counter.from_numpy(np.zeros(5, dtype=np.int32))
         self._update_cells(n0, self.ps.next_pid, float(self.spec.remove_depth * self.d0), float(self.plane.width),
                            float(self.plane.height))
         cnt = self.counter.to_numpy()
@@ -229,6 +241,7 @@ class VirtualWaveMaker:
         self.ps.next_pid += k
         self.n_created += int(cnt[1])
         self.n_removed += int(cnt[2])
+        self.n_removed_dry += int(cnt[4])
         if self.version == 1:
             self.set_record_pressure(t, cells_only=True)
 
@@ -287,6 +300,8 @@ class VirtualWaveMaker:
                     if xi < lim:
                         self.ps.kind[i] = GONE
                         ti.atomic_add(self.counter[2], 1)
+                        if self.active[r] == 0:
+                            ti.atomic_add(self.counter[4], 1)
         for r in range(self.R):
             ev = self.event[r]
             if ev == 1 or ev == 2:
@@ -349,8 +364,8 @@ class VirtualWaveMaker:
 
     # ----------------------------------------------------------------- diagnostics
     def columns(self):
-        return ["vwm_created", "vwm_removed", "vwm_volume_flux", "vwm_momentum_flux", "vwm_cells"]
+        return ["vwm_created", "vwm_removed", "vwm_removed_dry", "vwm_volume_flux", "vwm_momentum_flux", "vwm_cells"]
 
     def row(self):
-        return [float(self.n_created), float(self.n_removed), self.volume_flux, self.momentum_flux,
-                float(3 * int(self.active_np.sum()))]
+        return [float(self.n_created), float(self.n_removed), float(self.n_removed_dry), self.volume_flux,
+                self.momentum_flux, float(3 * int(self.active_np.sum()))]

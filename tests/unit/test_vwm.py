@@ -1,0 +1,151 @@
+"""Virtual wave maker pieces: particle removal by the neighbour sort, records (interpolation, frames, zoom),
+the capacity bound, and the cell queue of thesis 4.1 in a uniform flow."""
+
+import h5py
+import numpy as np
+import pytest
+
+from tisph.kinds import FLUID, GONE
+from tisph.neighbors import NeighborGrid
+from tisph.particles import ParticleSet
+from tisph.vwm import InflowPlane, ISPHRecord, SWELineSource, UniformSource, VirtualWaveMaker, VWMRecorder, \
+    WaveMakerSpec
+
+pytestmark = pytest.mark.unit
+
+
+def test_gone_particles_are_compacted_and_lists_stay_right():
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 1, size=(400, 3))
+    ps = ParticleSet(500)
+    ps.add(x, FLUID, 1.0)
+    grid = NeighborGrid(ps, np.zeros(3) - 0.1, np.ones(3) + 0.1, 0.2, max_neighbors=200)
+    grid.update()
+    kind = ps.kind.to_numpy()
+    pid = ps.pid.to_numpy()[: ps.n]
+    gone_pids = set(pid[::7].tolist())
+    kind[: ps.n][np.isin(pid, list(gone_pids))] = GONE
+    ps.kind.from_numpy(kind)
+    grid.update()
+    assert ps.n == 400 - len(gone_pids)
+    assert grid.n_gone == len(gone_pids)
+    live = ps.pid.to_numpy()[: ps.n]
+    assert set(live.tolist()) == set(range(400)) - gone_pids          # stable ids, nobody duplicated
+    xs = ps.x.to_numpy()[: ps.n]
+    ref = {int(q): x[q] for q in live}
+    assert np.allclose(xs, np.array([ref[int(q)] for q in live]))      # each particle kept its position
+    lists = grid.neighbor_lists()
+    for i in range(0, ps.n, 37):                                       # brute force check of some lists
+        d = np.linalg.norm(xs - xs[i], axis=1)
+        brute = set(np.nonzero((d < 0.2) & (np.arange(ps.n) != i))[0].tolist())
+        assert set(lists[i].tolist()) == brute
+
+
+def _plane(d0=0.1):
+    return InflowPlane((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.6, 0.8, d0)
+
+
+def _linear_sampler(points):
+    """A fake field sampler: u = (1 + x + 2 y, 0.5 z, -y) with pressure 1000 (0.5 - z) + 10 x, phi of a
+    water column up to z = 0.45 + 0.1 y (linear in s), so the record is exact for bilinear reading."""
+    pts = np.asarray(points)
+    state = {"t": 0.0}
+
+    def sample():
+        t = state["t"]
+        x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+        u = np.stack([1 + x + 2 * y + t, 0.5 * z, -y], axis=1)
+        p = 1000 * (0.5 - z) + 10 * x + 100 * t
+        level = 0.45 + 0.1 * y + 0.05 * t
+        phi = np.clip(0.5 + (level - z) / 0.1, 0, 1)
+        return p, u, phi
+    sample.state = state
+    return sample
+
+
+def test_recorder_reader_roundtrip_and_zoom(tmp_path):
+    pl = _plane(0.1)
+    holder = {}
+
+    def factory(pts):
+        holder["s"] = _linear_sampler(pts)
+        return holder["s"]
+    path = str(tmp_path / "rec.h5")
+    rec = VWMRecorder(path, pl, factory, n_layers=4, rho0=1000.0, g=9.81)
+    for t in (0.0, 1.0):
+        holder["s"].state["t"] = t
+        rec.record(t)
+    rec.close()
+    # read on a plane of half the spacing (zooming): same frame, finer rows
+    fine = _plane(0.05)
+    r = ISPHRecord(path, fine)
+    assert r.d0 == 0.1 and r.has_pressure
+    s, zl = fine.row_s_z()
+    inner = (s > 0.05) & (s < 0.55) & (zl > 0.05) & (zl < 0.75)     # inside the record's centres
+    u = r.velocity(0.5, s, zl)
+    x = fine.point(np.full_like(s, -0.05), s, zl)
+    # the record's u is at xi = -d0_ref / 2 = -0.05: the same x here
+    exact = np.stack([1 + x[:, 0] + 2 * x[:, 1] + 0.5, 0.5 * x[:, 2], -x[:, 1]], axis=1)
+    assert np.allclose(u[inner], exact[inner], atol=1e-5)             # float32 storage
+    lev = r.level(0.5, np.array([0.15, 0.35]))
+    assert np.allclose(lev, 0.45 + 0.1 * np.array([0.15, 0.35]) + 0.025, atol=0.01)
+    xi = np.array([-0.2, 0.0, 0.12, 0.3])
+    pz = r.pressure(0.25, xi, np.full(4, 0.3), np.full(4, 0.4))
+    xg = 1.0 + xi
+    assert np.allclose(pz, 1000 * (0.5 - 0.4) + 10 * xg + 25, rtol=1e-5)
+    with pytest.raises(ValueError, match="not the wave maker's plane"):
+        ISPHRecord(path, InflowPlane((1.5, 0.0, 0.0), (1.0, 0.0, 0.0), 0.6, 0.8, 0.1))
+
+
+def _write_swe_record(path, x0, y0, length, n, eta, u, v):
+    from tisph.swe import inflow
+    with h5py.File(path, "w") as f:
+        f.attrs.update(dict(format=inflow.FORMAT, version=inflow.VERSION, name="line", d0=length / (n - 1),
+                            spacing=length / (n - 1), g=9.81))
+        pts = np.column_stack([np.full(n, x0), y0 + np.linspace(0, length, n)])
+        f["polyline"] = pts[[0, -1]]
+        f["points"] = pts
+        f["s"] = np.linspace(0, length, n)
+        f["normal"] = np.tile([1.0, 0.0], (n, 1))
+        f["depth"] = np.full(n, 0.5)
+        f["t"] = np.array([0.0, 2.0])
+        for k, val in (("eta", eta), ("u", u), ("v", v)):
+            f[k] = np.array([np.full(n, val[0]), np.full(n, val[1])])
+        f["D"] = 0.5 + f["eta"][:]
+
+
+def test_swe_line_source(tmp_path):
+    path = str(tmp_path / "inflow_line.h5")
+    # Level-0 frame: the line at x = 101 from y = 50 to 50.6; Level-1 frame shifted by (-100, -50)
+    _write_swe_record(path, 101.0, 50.0, 0.6, 7, eta=(0.0, 0.1), u=(0.2, 0.4), v=(0.0, 0.1))
+    pl = _plane(0.1)
+    src = SWELineSource(path, pl, z_still=0.5, xy_shift=(-100.0, -50.0))
+    s, zl = pl.row_s_z()
+    u = src.velocity(1.0, s, zl)
+    assert np.allclose(u, [0.3, 0.05, 0.0])                  # depth-uniform, linear in time
+    assert np.allclose(src.level(1.0, [0.3]), 0.55)
+    assert np.allclose(src.pressure(1.0, [0.0], [0.3], [0.25]), 1000 * 9.81 * 0.3)
+    with pytest.raises(ValueError, match="starts at"):
+        SWELineSource(path, pl, z_still=0.5, xy_shift=(0.0, 0.0))
+
+
+def test_capacity_bound_covers_the_releases():
+    pl = _plane(0.1)
+    spec = WaveMakerSpec(pl, UniformSource(u=(0.3, 0.0, 0.0), level=0.5))
+    bound = VirtualWaveMaker.capacity_bound_for(spec, t_end=2.0, dt=0.01)
+    rows = pl.n_s * 5                                         # rows below the level 0.5
+    # 0.6 m of travel = 6 releases per wet row, plus the rows' cells
+    assert bound >= rows * 6 + 3 * rows
+    assert bound <= rows * 8 + 3 * pl.n_rows + 3 * pl.n_rows
+
+
+def test_spec_validation():
+    pl = _plane(0.1)
+    assert WaveMakerSpec(pl, UniformSource(), version=3).validate()
+    src = UniformSource()
+    src.has_pressure = False
+    assert any("version 1 needs" in e for e in WaveMakerSpec(pl, src, version=1).validate())
+    with pytest.raises(ValueError, match="whole number of cells"):
+        InflowPlane((0, 0, 0), (1, 0, 0), 0.65, 0.8, 0.1)
+    with pytest.raises(ValueError, match="horizontal"):
+        InflowPlane((0, 0, 0), (1, 0, 1), 0.6, 0.8, 0.1)
