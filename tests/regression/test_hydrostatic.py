@@ -33,7 +33,7 @@ def test_hydrostatic_coarse(tmp_out):
                 "wall_time_s", "time_per_phase_s", "ksp", "versions", "threads", "metrics"):
         assert key in on_disk
     assert set(on_disk["time_per_phase_s"]) == {"neighbors", "predictor", "assemble", "solve", "corrector",
-                                                "bodies", "other"}
+                                                "bodies", "wavemaker", "other"}
     assert os.path.exists(os.path.join(tmp_out, "probes.csv"))
     assert os.path.exists(os.path.join(tmp_out, "plots", "pressure_vs_depth.png"))
 
