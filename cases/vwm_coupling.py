@@ -38,6 +38,7 @@ class Params(ISPHParams):
     version: int = 2
     wm_case: int = 1              # version 2: 1 layers A + B, 2 layer A only, 3 none (Fig. 4.17)
     reference: str = ""           # run folder of wavemaker_reference ("": runs/wavemaker_reference_<D>)
+    follow: float = 1.0           # the cells' normal-velocity term in the Neumann closure (0: thesis as written)
     travel: str = "row"           # cell travel per row (thesis 4.1) or per line position ("column")
     zoom: int = 1                 # reference spacing = zoom * d0 (vwm_zoom: 2)
     probe_every: float = 0.02
@@ -95,7 +96,8 @@ class VWMCoupling(Case):
         plane = InflowPlane((wt.X_WM, 0.0, 0.0), (1.0, 0.0, 0.0), wt.W, wt.H_WM, p.d0)
         la, lb = WM_CASES[p.wm_case]
         sc.wavemaker = WaveMakerSpec(plane, ISPHRecord(p.record_path(), plane), version=p.version,
-                                     layers_a=la, layers_b=lb, travel=p.travel)
+                                     layers_a=la, layers_b=lb, travel=p.travel,
+                                     follow=p.follow)
         return sc
 
     def probes(self):
@@ -113,20 +115,29 @@ class VWMCoupling(Case):
         return {k: data[:, i] for i, k in enumerate(head)}
 
     def metrics(self, run):
+        return self.compare(run.probe_t, run.probe_values)
+
+    def compare(self, t, pv):
+        """The metrics from the probe series (also usable on a finished run's probes.csv)."""
         p = self.params
         ref = self._reference_series()
-        t = run.probe_t
-        pv = run.probe_values
         scale = (1.0 / p.zoom) ** 3          # a particle of the Level-1 run is 1/zoom^3 of a reference one
         sel = (t > 0) & (t <= ref["t"][-1] + 1e-9)
         tt = t[sel]
         out = {}
+        # the reference's pressure carries a noise of +-15 % after t = 3 s (see wavemaker_reference): the
+        # deviations are also given for both series averaged over 0.2 s
+        k = max(1, int(round(0.2 / max(p.probe_every, 1e-12))))
         for name, key in (("head", "box_head"), ("count", "box_count")):
             r = np.interp(tt, ref["t"], ref[key])
             s = pv[key][sel] * scale
             dev = np.abs(s - r) / np.maximum(np.abs(r), 1e-12)
             out[f"{name}_max_rel_dev"] = float(dev.max()) if len(dev) else None
             out[f"{name}_mean_rel_dev"] = float(dev.mean()) if len(dev) else None
+            if len(tt) > k:
+                ker = np.ones(k) / k
+                rs, ss = np.convolve(r, ker, "valid"), np.convolve(s, ker, "valid")
+                out[f"{name}_max_rel_dev_smoothed"] = float(np.max(np.abs(ss - rs) / np.abs(rs)))
         rg = p.rho0 * p.g * wt.DEPTH
         diffs = []
         for k in range(wt.N_PLATES):

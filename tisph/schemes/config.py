@@ -30,6 +30,7 @@ class ISPHConfig:
     body_impermeability: float = 0.0  # moving bodies: share of the relative normal velocity removed per step
     wall_divergence: str = "none"    # wall particles in div(v*): "none", "moving" (bodies only) or "all"
     vwm_divergence: bool = True      # wave-maker cells' prescribed velocity enters div(v*)
+    vwm_follow: float = 0.0          # set from the wave-maker spec (default 1) by the simulation
     vwm_version: int = 0             # wave-maker cells in the scene: 0 none, 1 or 2 (set by the simulation)
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2

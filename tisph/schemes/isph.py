@@ -132,6 +132,7 @@ class ISPHScheme:
         self.les = bool(cfg.les)
         self.impermeability = float(cfg.impermeability)
         self.body_impermeability = float(getattr(cfg, "body_impermeability", 0.0))
+        self.vwm_follow = float(getattr(cfg, "vwm_follow", 0.0))
         self.quarter_d0 = 0.25 * cfg.d0
         self.wall_guard = bool(cfg.wall_guard)
         self.guard_gap = float(cfg.wall_guard_gap) * cfg.d0
@@ -231,6 +232,13 @@ class ISPHScheme:
                 vw = self.body_velocity(j) - 0.5 * self.dt_ * self.body_acceleration(j)
                 un = (self.ps.v[k] - vw).dot(nn)
                 f += (self.body_impermeability * un / self.dt_) * nn
+        if ti.static(self.vwm_follow > 0.0):
+            # wave-maker cells: the projection's normal-velocity term, so that the fluid next to the cells
+            # moves with them (Level-0 velocity) instead of drifting into or away from the cell matrix
+            if self.ps.kind[j] == VWM:
+                nn = self.ps.nw[j]
+                un = (self.ps.v[k] - self.ps.v[j]).dot(nn)
+                f += (self.vwm_follow * un / self.dt_) * nn
         if ti.static(self.impermeability > 0.0):
             nn = self.ps.nw[j]
             vw = self.body_velocity(j) - 0.5 * self.dt_ * self.body_acceleration(j)
