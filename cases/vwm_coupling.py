@@ -38,7 +38,7 @@ class Params(ISPHParams):
     version: int = 2
     wm_case: int = 1              # version 2: 1 layers A + B, 2 layer A only, 3 none (Fig. 4.17)
     reference: str = ""           # run folder of wavemaker_reference ("": runs/wavemaker_reference_<D>)
-    follow: float = 1.0           # the cells' normal-velocity term in the Neumann closure (0: thesis as written)
+    follow: float = 0.5           # the cells' normal-velocity term in the Neumann closure (0: thesis as written)
     travel: str = "row"           # cell travel per row (thesis 4.1) or per line position ("column")
     zoom: int = 1                 # reference spacing = zoom * d0 (vwm_zoom: 2)
     probe_every: float = 0.02

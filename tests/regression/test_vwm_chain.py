@@ -27,8 +27,8 @@ def test_reference_record_drives_the_coupled_run(tmp_path):
         assert f["p"].shape == (n_t, 10, 9, 23)            # 3 cell columns + 20 layers
         lev = f["level"][0]
         u_last = f["u"][-1]
-    assert n_t == 16                                       # t = 0, 0.02, ..., 0.3
-    assert np.allclose(lev, 1.0, atol=0.05)                # still water at t = 0
+    assert n_t == 15                                       # t = 0.02, ..., 0.3 (none before the first solve)
+    assert np.allclose(lev, 1.0, atol=0.05)                # still water at t = 0.02
     assert np.abs(u_last[..., 0]).max() < 0.1              # the first wave has not reached x = 4 m
     out = str(tmp_path / "l1")
     sim = make_sim(VWMCoupling, out, d0=0.2, t_end=0.3, reference=ref_dir)
@@ -36,7 +36,7 @@ def test_reference_record_drives_the_coupled_run(tmp_path):
     r1 = sim.run()
     s = r1.summary
     assert s["status"] == "ok", s.get("reason")
-    assert s["wavemakers"][0]["version"] == 2 and s["wavemakers"][0]["follow"] == 1.0
+    assert s["wavemakers"][0]["version"] == 2 and s["wavemakers"][0]["follow"] == 0.5
     m = s["metrics"]
     # before the wave arrives, both runs hold still water: the box agrees to the particle
     assert m["count_max_rel_dev"] == 0.0

@@ -72,6 +72,7 @@ def test_recorder_reader_roundtrip_and_zoom(tmp_path):
         return holder["s"]
     path = str(tmp_path / "rec.h5")
     rec = VWMRecorder(path, pl, factory, n_layers=4, rho0=1000.0, g=9.81)
+    rec.record(0.0, solved=False)                       # before the first pressure solve: not recorded
     for t in (0.0, 1.0):
         holder["s"].state["t"] = t
         rec.record(t)

@@ -201,7 +201,7 @@ class Simulation:
         if self.vwm:
             row.append(float(self.ps.count(FLUID)))
         for rec in self.recorders:
-            rec.record(self.scheme.t)
+            rec.record(self.scheme.t, solved=self.scheme.step_count > 0)
         self.probe_t.append(self.scheme.t)
         self.probe_rows.append(np.array(row))
 

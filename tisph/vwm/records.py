@@ -110,6 +110,9 @@ class ISPHRecord(Level0Source):
             self.u = f["u"][:]
             self.lev = f["level"][:]
             self.p = f["p"][:] if "p" in f else None
+        if self.p is not None and len(self.times) > 1 and not np.any(self.p[0]):
+            # a sample taken before the reference's first pressure solve (older records): drop it
+            self.times, self.u, self.lev, self.p = self.times[1:], self.u[1:], self.lev[1:], self.p[1:]
         if len(self.times) == 0:
             raise ValueError(f"{path}: the record holds no times (did the reference run take a step?)")
         self.plane = InflowPlane(tuple(a["origin"]), tuple(a["normal"]), float(a["width"]), float(a["height"]),
@@ -271,8 +274,12 @@ class VWMRecorder:
             f.create_dataset("p", shape=(0, ns, nz, nx), maxshape=(None, ns, nz, nx), dtype="f4",
                              chunks=(4, ns, nz, nx))
 
-    def record(self, t):
+    def record(self, t, solved=True):
+        """Append the state at time t; a state before the first pressure solve (t = 0) is skipped (the
+        reader holds the first record before it)."""
         from ..simulation.probes import surface_height
+        if not solved:
+            return
         p, vel, phi = self.sampler()
         pl = self.plane
         ns, nz = pl.n_s, pl.n_z

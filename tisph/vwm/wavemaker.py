@@ -21,10 +21,11 @@ Pressure (4.2):
 * **version 2** (default, 4.2.2): the cell particles take part in the PPE like SGFGP level-0 wall particles
   (p_j = p_i + rho0 f.(x_j - x_i) in the assembly; for the gradient, the fluid pressures around the cell
   carried to it with f); their velocity enters div(v*), and the Neumann vector carries the projection's
-  normal-velocity term f += follow (v_i - U).n / dt n (n = -N_f; ``follow`` = 1 by default), so that the
+  normal-velocity term f += follow (v_i - U).n / dt n (n = -N_f; ``follow`` = 0.5 by default), so that the
   fluid next to the cells moves with them: without it the fluid overtook the retreating cells during
-  outflow and the coupled run lost 2.3 times the recorded outflow (measured, vwm_coupling at d0 = 0.2,
-  314 removed against 134 created; 179 with it). The relaxation coefficient is alpha = 0 in
+  outflow (measured, vwm_coupling at d0 = 0.2 over 6 s: 314 particles removed against 134 created with
+  follow = 0, 200 with 0.5, 178 with 1; follow = 1 let vwm_zoom blow up at t = 2.2 s, 0.5 runs through).
+  The relaxation coefficient is alpha = 0 in
   transition layer A (``layers_a`` = 2 cells ahead of the plane) and ramps linearly to alpha across layer B
   (``layers_b`` = 3) (4.4)-(4.5). Only Level-0 velocity is needed.
 * **version 1** (4.2.1): the cell particles carry the Level-0 pressure as known (Dirichlet) neighbours of the
@@ -59,8 +60,9 @@ class WaveMakerSpec:
     layers_ii: int = 15
     travel: str = "row"                 # "row": each row moves with its own velocity (4.1); "column": one
     #                                     travel per line position (the wet rows' mean), a flat cell front
-    follow: float = 1.0                 # share of the fluid's normal velocity relative to the cells removed per
-    #                                     step through the Neumann closure (1: the projection's exact BC)
+    follow: float = 0.5                 # share of the fluid's normal velocity relative to the cells removed per
+    #                                     step through the Neumann closure (1: the projection's exact BC;
+    #                                     0: the thesis as written)
     remove_depth: float = 0.0           # fluid at xi < L_r - remove_depth d0 (inside the front cell) is removed
     notes: dict = field(default_factory=dict)
 

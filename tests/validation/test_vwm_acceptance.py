@@ -1,0 +1,55 @@
+"""Issue acceptance for the virtual wave maker (slow: make validation; about 35 min on 2 cores).
+
+* the reference (five plates) at d0 = 0.1 and 0.2 runs its 6 s;
+* vwm_coupling version 2, case 1 (layers A + B): head_max_rel_dev <= 0.03 and count_max_rel_dev <= 0.03;
+* case 3 (no transition layer) is measurably worse than case 1 (reported: its head deviation is larger);
+* version 1: both deviations <= 0.05;
+* vwm_zoom (Level-1 at 0.1 driven by the 0.2 reference): head_max_rel_dev <= 0.05.
+"""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+pytestmark = pytest.mark.validation
+
+
+def _run(out, case, *args):
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "run.py"), case, "--out", str(out), "--quiet",
+                        "--threads", "2", *args], capture_output=True, text=True, cwd=ROOT)
+    with open(os.path.join(out, "summary.json")) as fh:
+        s = json.load(fh)
+    assert r.returncode == 0, (s.get("reason"), r.stderr[-2000:])
+    return s["metrics"]
+
+
+@pytest.fixture(scope="module")
+def refs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("vwm")
+    out = {}
+    for d0 in ("0.1", "0.2"):
+        out[d0] = str(base / f"ref_{d0}")
+        _run(out[d0], "wavemaker_reference", "--d0", d0)
+    out["base"] = base
+    return out
+
+
+def test_version2_case1_and_case3(refs):
+    base = refs["base"]
+    m1 = _run(base / "c1", "vwm_coupling", "--set", f"reference={refs['0.1']}")
+    m3 = _run(base / "c3", "vwm_coupling", "--set", f"reference={refs['0.1']}", "--set", "wm_case=3")
+    assert m3["head_max_rel_dev"] > m1["head_max_rel_dev"]
+    assert m1["head_max_rel_dev"] <= 0.03 and m1["count_max_rel_dev"] <= 0.03
+
+
+def test_version1(refs):
+    m = _run(refs["base"] / "v1", "vwm_coupling", "--set", f"reference={refs['0.1']}", "--set", "version=1")
+    assert m["head_max_rel_dev"] <= 0.05 and m["count_max_rel_dev"] <= 0.05
+
+
+def test_zoom(refs):
+    m = _run(refs["base"] / "zoom", "vwm_zoom", "--set", f"reference={refs['0.2']}")
+    assert m["head_max_rel_dev"] <= 0.05
