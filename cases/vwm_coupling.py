@@ -36,6 +36,8 @@ class Params(ISPHParams):
     t_end: float = 0.0            # 0: the span of the record
     alpha: float = 0.01
     version: int = 2
+    layers_i: int = 5             # version 1: transition layers I (Level-0 pressure) and II (blend)
+    layers_ii: int = 15
     wm_case: int = 1              # version 2: 1 layers A + B, 2 layer A only, 3 none (Fig. 4.17)
     reference: str = ""           # run folder of wavemaker_reference ("": runs/wavemaker_reference_<D>)
     follow: float = 0.5           # the cells' normal-velocity term in the Neumann closure (0: thesis as written)
@@ -96,7 +98,7 @@ class VWMCoupling(Case):
         plane = InflowPlane((wt.X_WM, 0.0, 0.0), (1.0, 0.0, 0.0), wt.W, wt.H_WM, p.d0)
         la, lb = WM_CASES[p.wm_case]
         sc.wavemaker = WaveMakerSpec(plane, ISPHRecord(p.record_path(), plane), version=p.version,
-                                     layers_a=la, layers_b=lb, travel=p.travel,
+                                     layers_a=la, layers_b=lb, layers_i=p.layers_i, layers_ii=p.layers_ii, travel=p.travel,
                                      follow=p.follow)
         return sc
 
@@ -149,7 +151,7 @@ class VWMCoupling(Case):
         out["removed"] = int(pv["vwm_removed"][-1])
         out["version"] = p.version
         out["layers"] = {"A": WM_CASES[p.wm_case][0], "B": WM_CASES[p.wm_case][1]} if p.version == 2 else \
-            {"I": 5, "II": 15}
+            {"I": p.layers_i, "II": p.layers_ii}
         out["reference"] = self.params.reference_dir()
         return out
 
