@@ -365,7 +365,9 @@ class VirtualWaveMaker:
         if not cells_only:
             l1 = self.spec.layers_i * self.d0
             l2 = self.spec.layers_ii * self.d0
-            fl = (kind == FLUID) & (s >= 0) & (s < self.plane.width) & (xi >= 0) & (xi < l1 + l2)
+            surf = self.ps.surface.to_numpy()[:n] == 1
+            # free-surface particles keep their Dirichlet value
+            fl = (kind == FLUID) & ~surf & (s >= 0) & (s < self.plane.width) & (xi >= 0) & (xi < l1 + l2)
             if fl.any():
                 p0 = src.pressure(t, xi[fl], s[fl], zl[fl])
                 w = np.where(xi[fl] < l1, 1.0, (l2 - (xi[fl] - l1)) / l2 if l2 > 0 else 0.0)
