@@ -41,6 +41,7 @@ class Params(ISPHParams):
     wm_case: int = 1              # version 2: 1 layers A + B, 2 layer A only, 3 none (Fig. 4.17)
     reference: str = ""           # run folder of wavemaker_reference ("": runs/wavemaker_reference_<D>)
     follow: float = 0.5           # the cells' normal-velocity term in the Neumann closure (0: thesis as written)
+    remove_depth: float = 0.0     # fluid is removed behind the cells' front face minus this many d0
     travel: str = "row"           # cell travel per row (thesis 4.1) or per line position ("column")
     zoom: int = 1                 # reference spacing = zoom * d0 (vwm_zoom: 2)
     probe_every: float = 0.02
@@ -99,6 +100,7 @@ class VWMCoupling(Case):
         la, lb = WM_CASES[p.wm_case]
         sc.wavemaker = WaveMakerSpec(plane, ISPHRecord(p.record_path(), plane), version=p.version,
                                      layers_a=la, layers_b=lb, layers_i=p.layers_i, layers_ii=p.layers_ii, travel=p.travel,
+                                     remove_depth=p.remove_depth,
                                      follow=p.follow)
         return sc
 
