@@ -15,7 +15,8 @@ in space on the record's own grid, so a record made at one resolution drives a w
       /u      (T, n_s, n_z, 3)   Shepard fluid velocity (3.2) at the front-cell centres xi = -d0/2
       /level  (T, n_s)           water level zl at xi = -d0/2 (fluid fraction 1/2 crossing, as a gauge)
       /p      (T, n_s, n_z, n_x) pressure at the cell centres xi = (k + 1/2) d0, k = -3 .. n_layers - 1
-                                 (the three wave-maker columns and the transition layers; version 1 only)
+                                 (the three wave-maker columns and the transition layers; version 1 only;
+                                 0 where the fluid fraction is below 1/2)
 
 * :class:`SWELineSource` adapts the shallow-water inflow-line record (:mod:`tisph.swe.inflow`):
   depth-uniform velocity (u, v, 0), level = still-water level + eta, and the hydrostatic pressure
@@ -294,7 +295,10 @@ class VWMRecorder:
         f["u"][k] = u
         f["level"][k] = lev
         if self.n_layers > 0:
-            f["p"][k] = p[self.nu + self.nl:].reshape(ns, nz, self.n_layers + 3)
+            # a point in air (fluid fraction < 1/2) gets p = 0: the Shepard value there is the mean of the
+            # water below it, too high for a point above the free surface
+            pp = np.where(phi[self.nu + self.nl:] >= 0.5, p[self.nu + self.nl:], 0.0)
+            f["p"][k] = pp.reshape(ns, nz, self.n_layers + 3)
 
     def close(self):
         if self.f is not None:
