@@ -340,8 +340,8 @@ class ISPHScheme:
                 # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
                 # so a resting or uniformly moving fluid next to the cells has no spurious divergence
                 self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.ps.a[i])
-            elif self.ps.kind[i] == WALL:
-                # the same for wall particles (used in div(v*) when wall_divergence asks for them): the
+            elif ti.static(self.wall_div > 0) and self.ps.kind[i] == WALL:
+                # the same for wall particles (used in div(v*) only when wall_divergence asks for them): the
                 # mapped velocity at t^{n+1/2} back to t^n plus dt (g - a_wall)
                 ab = self.body_acceleration(i)
                 self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * ab)

@@ -124,6 +124,7 @@ class VirtualWaveMaker:
         self.L_np = np.zeros(self.R)
         self.active_np = np.zeros(self.R, dtype=np.int32)
         self.U_np = np.zeros((self.R, 3))
+        self._end = None            # (U, wet, t) of the Level-0 state at the end of the current step
         # running totals (probes.csv)
         self.n_created = 0          # fluid particles released
         self.n_removed = 0          # fluid particles removed
@@ -169,8 +170,10 @@ class VirtualWaveMaker:
     def set_kinematics(self, t, dt):
         """Before the pressure solve of the step [t, t + dt]: cell velocity U(t + dt/2), acceleration
         dU/dt, the Neumann vector f = g - a and the fluid's relaxation factors (version 2)."""
-        u0, _ = self._level0(t)
-        u1, _ = self._level0(t + dt)
+        # the Level-0 state at t + dt is needed again by advance(): sample it once per step
+        u0 = self._end[0] if self._end is not None and self._end[2] == t else self._level0(t)[0]
+        u1, wet1 = self._level0(t + dt)
+        self._end = (u1, wet1, t + dt)
         self.U_np, _ = self._level0(t + 0.5 * dt)
         acc = (u1 - u0) / dt
         self.U.from_numpy(self.U_np)
@@ -197,7 +200,10 @@ class VirtualWaveMaker:
     def advance(self, t, dt):
         """After the corrector of the step [t, t + dt]: travel (4.1), releases, wraps, wet/dry rows and
         removal of fluid inside the wave maker."""
-        _, wet = self._level0(t + dt)
+        if self._end is not None and self._end[2] == t + dt:
+            wet = self._end[1]
+        else:
+            _, wet = self._level0(t + dt)
         un = self.U_np @ self.plane.n_f
         if self.spec.travel == "column":
             # one travel per line position: the wet rows' mean normal velocity (a flat cell front)
