@@ -12,7 +12,9 @@ a = 1 m, sigma = 0.5 m on [-2, 2]^2 (walls far from the water). After one period
 checks (issue 5) are the slope of the plane fitted to eta on wet cells (exact: 2 sigma h0/a^2 = 0.1 in x,
 0 in y; ``slope_rel_error`` <= 2 %) and the shoreline on the axes through the disc centre (exact x = -0.5,
 1.5 on y = 0 and y = -1, 1 on x = 0.5; ``shoreline_error_cells`` <= 2 at dx = 0.02); ``eta_rel_l2`` is the
-error norm whose observed order over three resolutions the validation test reports.
+error norm whose observed order over three resolutions the validation test reports. After whole periods the
+exact state is the initial one, so a solver that froze the water would pass there: the same errors half a
+period before the end are reported as ``half_period`` (the plane is then tilted the other way).
 """
 from dataclasses import dataclass
 
@@ -91,17 +93,19 @@ class SWEThacker(SWECase):
                         bc={s: "wall" for s in ("left", "right", "bottom", "top")})
 
     def capture_times(self):
-        return [self.params.t_end]
+        # half a period before the end: at whole periods the exact state is the initial one, so a solver
+        # that did not move the water at all would pass there; half a period off, the plane is reversed
+        T = 2 * math.pi / self.omega
+        half = self.params.t_end - 0.5 * T
+        return [self.params.t_end] + ([half] if half > 0 else [])
 
     def probes(self):
         return [Probe("centre", (0.0, 0.0), kind="elevation"), Probe("x0.5", (0.5, 0.0), kind="elevation")]
 
-    def metrics(self, run):
+    def errors(self, x, y, eta, D, t):
+        """Fitted-plane slope, shoreline and eta errors of the state (eta, D) at time t against the exact one."""
         p = self.params
-        t = run.summary["t_end"]
-        X, Y = np.meshgrid(run.x, run.y, indexing="ij")
-        eta = run.state["eta"]
-        D = run.state["D"]
+        X, Y = np.meshgrid(x, y, indexing="ij")
         e_ex, D_ex, _, _ = self.exact(X, Y, t)
         wet = D > p.shore_depth
         A = np.stack([np.ones(wet.sum()), X[wet], Y[wet]], axis=1)
@@ -112,32 +116,43 @@ class SWEThacker(SWECase):
         # shoreline on the two axes through the exact disc centre
         cx, cy = p.sigma * math.cos(self.omega * t), p.sigma * math.sin(self.omega * t)
         errs = []
-        j = int(np.argmin(np.abs(run.y - cy)))
+        j = int(np.argmin(np.abs(y - cy)))
         wl = np.where(wet[:, j])[0]
-        i = int(np.argmin(np.abs(run.x - cx)))
+        i = int(np.argmin(np.abs(x - cx)))
         wc = np.where(wet[i, :])[0]
-        dy_c = run.y[j] - cy
-        dx_c = run.x[i] - cx
-        half_x = math.sqrt(max(p.a ** 2 - dy_c ** 2, 0.0))
-        half_y = math.sqrt(max(p.a ** 2 - dx_c ** 2, 0.0))
+        half_x = math.sqrt(max(p.a ** 2 - (y[j] - cy) ** 2, 0.0))
+        half_y = math.sqrt(max(p.a ** 2 - (x[i] - cx) ** 2, 0.0))
         shore = {}
         if len(wl) and len(wc):
-            shore = {"x_left": float(run.x[wl[0]]), "x_right": float(run.x[wl[-1]]),
-                     "y_bottom": float(run.y[wc[0]]), "y_top": float(run.y[wc[-1]])}
+            shore = {"x_left": float(x[wl[0]]), "x_right": float(x[wl[-1]]),
+                     "y_bottom": float(y[wc[0]]), "y_top": float(y[wc[-1]])}
             exact = {"x_left": cx - half_x, "x_right": cx + half_x, "y_bottom": cy - half_y, "y_top": cy + half_y}
             errs = [abs(shore[k] - exact[k]) / p.dx for k in shore]
         both = wet & (D_ex > p.shore_depth)
         l2 = float(np.sqrt(np.sum((eta[both] - e_ex[both]) ** 2) / np.sum((e_ex[both] - e_ex[both].mean()) ** 2
                                                                           + 1e-300)))
-        vol0 = float(np.sum(np.maximum(run.scene.eta + run.depth, 0.0)))
         return {"slope_x": float(coef[1]), "slope_y": float(coef[2]), "slope_exact": float(math.hypot(sx, sy)),
                 "slope_rel_error": float(slope_err),
                 "shoreline_error_cells": float(max(errs)) if errs else float("inf"),
                 "shoreline": shore,
                 "wet_mismatch_cells": int(np.sum(wet != (D_ex > p.shore_depth))),
-                "eta_rel_l2": l2,
-                "volume_rel_change": float(abs(np.sum(D) - vol0) / vol0),
-                "periods": p.periods, "dx": p.dx}
+                "eta_rel_l2": l2}
+
+    def metrics(self, run):
+        p = self.params
+        out = self.errors(run.x, run.y, run.state["eta"], run.state["D"], run.summary["t_end"])
+        caps = run.extra.get("captures", {})
+        T = 2 * math.pi / self.omega
+        half = [tc for tc in caps if abs(tc - (p.t_end - 0.5 * T)) < 1e-9]
+        if half:
+            c = caps[half[0]]
+            e = self.errors(run.x, run.y, c["eta"], c["D"], c["t"])
+            out["half_period"] = {"t": float(c["t"]), **{k: e[k] for k in ("slope_rel_error",
+                                                                         "shoreline_error_cells", "eta_rel_l2")}}
+        vol0 = float(np.sum(np.maximum(run.scene.eta + run.depth, 0.0)))
+        out.update({"volume_rel_change": float(abs(np.sum(run.state["D"]) - vol0) / vol0),
+                    "periods": p.periods, "dx": p.dx})
+        return out
 
     def plots(self, run, plot_dir):
         import matplotlib

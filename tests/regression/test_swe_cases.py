@@ -83,6 +83,9 @@ def test_thacker_coarse(tmp_out):
     m = s["metrics"]
     assert m["slope_rel_error"] < 0.2
     assert m["shoreline_error_cells"] <= 4
+    # half a period earlier the plane is tilted the other way: a frozen state would read 2.0 there
+    assert m["half_period"]["slope_rel_error"] < 0.2
+    assert m["half_period"]["shoreline_error_cells"] <= 4
     assert m["volume_rel_change"] < 1e-3            # clipping of negative depths only
 
 
