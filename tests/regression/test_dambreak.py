@@ -59,3 +59,32 @@ def test_auto_time_step_and_end_time():
     assert p.effective_dt() == pytest.approx(7.5e-4)
     assert p.effective_t_end() == pytest.approx(7.0 / math.sqrt(9.81 / 0.3))
     assert any("gate_speed" in e for e in DamBreakLobovsky.Params(H=0.45).validate())
+
+
+def test_result_does_not_depend_on_the_thread_count(tmp_path):
+    """The collapsing column on 1 and on 2 threads ends bit-identical: every kernel reads the state of the
+    start of its loop (the corrector once moved particles in the loop whose gradients read the neighbours'
+    positions; then 1 and 2 threads differed by 1 mm in the gauges after 0.3 s at d0 = 0.03)."""
+    import subprocess
+    import sys
+    import meshio
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    procs = {}
+    for th in (1, 2):
+        out = str(tmp_path / f"threads{th}")
+        procs[th] = (out, subprocess.Popen(
+            [sys.executable, os.path.join(root, "scripts", "run.py"), "dambreak_lobovsky", "--d0", "0.03",
+             "--t-end", "0.3", "--output-every", "0.3", "--threads", str(th), "--out", out],
+            cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+    snaps = {}
+    for th, (out, pr) in procs.items():
+        _, err = pr.communicate(timeout=900)
+        assert pr.returncode == 0, err[-2000:]
+        files = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtu"))
+        snaps[th] = meshio.read(os.path.join(out, "snapshots", files[-1]))
+    a, b = snaps[1], snaps[2]
+    oa, ob = np.argsort(a.point_data["pid"]), np.argsort(b.point_data["pid"])
+    assert np.array_equal(a.point_data["pid"][oa], b.point_data["pid"][ob])
+    assert np.abs(a.points[oa] - b.points[ob]).max() == 0.0
+    assert np.abs(a.point_data["velocity"][oa] - b.point_data["velocity"][ob]).max() == 0.0
+    assert np.abs(a.point_data["pressure"][oa] - b.point_data["pressure"][ob]).max() == 0.0

@@ -706,12 +706,17 @@ class ISPHScheme:
                                     vnew -= (un - lim) * nn
                 self.ps.a[i] = (vnew - self.ps.v[i]) / dt
                 self.ps.v[i] = vnew
-                self.ps.x[i] += dt * vnew                                      # (2.29)
                 s = vnew.norm()
                 if s != s:
                     ti.atomic_add(self.stats[1], 1.0)
                 else:
                     ti.atomic_max(self.stats[0], s)
+        # positions in a second loop: the gradients above read the neighbours' positions, which must all be
+        # those of the start of the step (moving them in the same loop made the result depend on the order
+        # the threads visited the particles)
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                self.ps.x[i] += dt * self.ps.v[i]                              # (2.29)
         return ti.Vector([self.stats[0], self.stats[1]])
 
     # ------------------------------------------------------------------ driver
