@@ -12,7 +12,8 @@ its travel L_r, moved along the main-flow direction only (4.1):
 * **outflow**: when L_r reaches -d0, the back cell wraps to the front (L_r += d0), and every fluid particle
   that has moved into the wave maker (xi < L_r, behind the front face of the cells) is removed;
 * only rows whose centre lies below the local Level-0 water level are active; a row that falls dry loses
-  its three particles, a row that becomes wet gets three (at L_r = 0);
+  its three particles and keeps its travel L_r, a row that becomes wet gets three (at the kept L_r, 0 at the
+  first wetting), so that the travel integrates the record's flux over every wet interval;
 * every cell particle of a row carries the row's Level-0 velocity U (full vector, uniform over depth for a
   2D Level-0) and acceleration a = dU/dt; the Neumann vector of the SGFGP closure is f = g - a.
 
@@ -122,6 +123,7 @@ class VirtualWaveMaker:
         self.row_s, self.row_z = s, zl
         self.base.from_numpy(pl.point(np.zeros_like(s), s, zl))
         self.L_np = np.zeros(self.R)
+        self.L_dry = np.zeros(self.R)   # a row's travel when it fell dry, resumed when it is wet again
         self.active_np = np.zeros(self.R, dtype=np.int32)
         self.U_np = np.zeros((self.R, 3))
         self._end = None            # (U, wet, t) of the Level-0 state at the end of the current step
@@ -226,7 +228,12 @@ class VirtualWaveMaker:
             from ..schemes.isph import StepFailure
             raise StepFailure("virtual wave maker: a row travelled more than d0 in one step (Level-0 velocity "
                                "times dt > d0); reduce dt")
-        L[on] = 0.0
+        # a row that falls dry keeps its unreleased travel and resumes it when it is wet again: resetting it
+        # lost the record's volume at every flicker of the surface rows (wavemaker_reference record at
+        # d0 = 0.2: 198 wet/dry events in 6 s, 22.7 particles of inflow lost against a net of -2)
+        self.L_dry[off] = L[off]
+        L[on] = self.L_dry[on]
+        L[off] = 0.0
         ev[emit] = 1
         ev[wrap] = -1
         ev[on] = 2
