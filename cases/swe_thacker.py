@@ -65,6 +65,9 @@ class SWEThacker(SWECase):
         n = int(math.ceil(t_end / dt - 1e-9))
         super().__init__(dataclasses.replace(p, t_end=t_end, dt=t_end / n))
         self.omega = om
+        # half a period before the end: at whole periods the exact state is the initial one, so a solver
+        # that did not move the water at all would pass there; half a period off, the plane is reversed
+        self.t_half = t_end - math.pi / om
 
     def exact(self, X, Y, t):
         p = self.params
@@ -93,11 +96,7 @@ class SWEThacker(SWECase):
                         bc={s: "wall" for s in ("left", "right", "bottom", "top")})
 
     def capture_times(self):
-        # half a period before the end: at whole periods the exact state is the initial one, so a solver
-        # that did not move the water at all would pass there; half a period off, the plane is reversed
-        T = 2 * math.pi / self.omega
-        half = self.params.t_end - 0.5 * T
-        return [self.params.t_end] + ([half] if half > 0 else [])
+        return [self.params.t_end] + ([self.t_half] if self.t_half > 0 else [])
 
     def probes(self):
         return [Probe("centre", (0.0, 0.0), kind="elevation"), Probe("x0.5", (0.5, 0.0), kind="elevation")]
@@ -141,11 +140,8 @@ class SWEThacker(SWECase):
     def metrics(self, run):
         p = self.params
         out = self.errors(run.x, run.y, run.state["eta"], run.state["D"], run.summary["t_end"])
-        caps = run.extra.get("captures", {})
-        T = 2 * math.pi / self.omega
-        half = [tc for tc in caps if abs(tc - (p.t_end - 0.5 * T)) < 1e-9]
-        if half:
-            c = caps[half[0]]
+        c = run.extra.get("captures", {}).get(self.t_half)
+        if c is not None:
             e = self.errors(run.x, run.y, c["eta"], c["D"], c["t"])
             out["half_period"] = {"t": float(c["t"]), **{k: e[k] for k in ("slope_rel_error",
                                                                          "shoreline_error_cells", "eta_rel_l2")}}
