@@ -1,10 +1,12 @@
-"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); not working yet: stops at t = 0.28 s (README).
+"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); runs through, does not settle (README).
 
 The bunny (``stanford_bunny/bun_zipper.ply`` through the data registry, z-up, holes closed) stands on the
 floor of a 0.3 x 0.3 m tank. Above it a 0.20 m deep layer of water rests on two horizontal gate plates
 (moving wall bodies) that slide apart along x at constant speed and leave through the end walls; the water
 falls onto the bunny and settles. The gates leave through slots in the end walls (no tank wall particles
-in the gates' height range there), so that a moving gate never overlaps the tank's wall band. The pressure at six points on the bunny's surface, averaged over the last
+in the gates' height range there), so that a moving gate never overlaps the tank's wall band; each end
+wall above its slot is a body ("shutter") that starts lifted by the slot height and slides down to close
+the slot once the gate has passed, and the tank has a lid (``lid``), so the splash stays in. The pressure at six points on the bunny's surface, averaged over the last
 ``average_window`` seconds, is compared with hydrostatics under the settled free surface (measured by four
 water-level gauges): ``p_points_max_rel_error``. ``n_penetrated`` counts fluid particles inside the bunny
 or the tank walls at the end. Snapshots for ParaView every ``output_every`` s (default 0.05 s).
@@ -39,6 +41,8 @@ class Params(ISPHParams):
     gate_z: float = 0.24            # height of the gates' upper face above the floor
     gate_speed: float = 1.0         # m/s, each gate outward along x
     freeboard: float = 0.05
+    lid: bool = True                # a closed tank: the splash off the walls stays in it
+    shutter_speed: float = 1.0      # m/s, the end walls above the slots slide down once the gates have passed
     average_window: float = 0.5     # s, the pressure averaging window at the end of the run
     mesh: str = "bun_zipper.ply"
     scale: float = 1.0
@@ -46,8 +50,8 @@ class Params(ISPHParams):
 
     def validate(self):
         errs = super().validate() + self.lattice_errors(("L", "W", "H", "gate_z"), 8)
-        if self.gate_speed <= 0:
-            errs.append("gate_speed must be positive")
+        if self.gate_speed <= 0 or self.shutter_speed <= 0:
+            errs.append("gate_speed and shutter_speed must be positive")
         if not 0 < self.average_window < self.t_end:
             errs.append("average_window must lie between 0 and t_end")
         if self.scale <= 0:
@@ -69,25 +73,40 @@ class BunnyGates(BunnyStatic):
         if hi[2] > p.gate_z - t - p.d0:
             raise CaseError("the bunny reaches the gates; raise gate_z or lower scale")
         top = p.gate_z + p.H + p.freeboard
-        tank = Container((0, 0, 0), (p.L, p.W, top)) | m
+        tank = Container((0, 0, 0), (p.L, p.W, top), open_top=not p.lid) | m
         # water above the gates only: the fill box starts on the gates' upper face
         sc, band = solid_scene(tank, p.d0, p.h_factor, (0, 0, p.gate_z), (p.L, p.W, p.gate_z + p.H),
-                               (-t, -t, -t), (p.L + t, p.W + t, top), wet_box=((0, 0, 0), (p.L, p.W, top)))
+                               (-t, -t, -t), (p.L + t, p.W + t, top + (t if p.lid else 0.0)),
+                               wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
         self.n_removed = sc.notes["n_fluid_enclosed_removed"]
         # slots in the end walls through which the gates leave: no tank wall particle there, so that a gate
         # passing through never overlaps the tank's own wall band (the slot is above the settled water)
+        # the gates leave through slots in the end walls, so that a moving gate never overlaps the tank's own
+        # wall band; each end wall above the slot is a body of its own ("shutter") that starts lifted by the
+        # slot height and slides down to close the slot once its gate has passed (the settled water and the
+        # splash against the end walls then see a closed wall)
+        t_gate = (p.L / 2 + t) / p.gate_speed          # each gate leaves the tank through its end wall
         xw, zw = sc.wall_x[:, 0], sc.wall_x[:, 2]
-        slot = ((zw > p.gate_z - t) & (zw < p.gate_z) & ((xw < 0) | (xw > p.L))
-                & (sc.wall_x[:, 1] > 0) & (sc.wall_x[:, 1] < p.W))
-        sc.wall_x, sc.wall_d, sc.wall_n = sc.wall_x[~slot], sc.wall_d[~slot], sc.wall_n[~slot]
-        self.n_slot = int(slot.sum())
-        travel = p.L / 2 + t                       # each gate leaves the tank through its end wall
+        shutters = []
+        for name, side in (("shutter_left", xw < 0), ("shutter_right", xw > p.L)):
+            sel = side & (zw > p.gate_z - t)
+            if not sel.any():
+                raise CaseError("no end-wall particle above the gates: the tank is too low")
+            shutters.append((name, sel))
+        wb = np.full(len(sc.wall_x), -1, dtype=np.int32)
+        for name, sel in shutters:
+            sc.wall_x[sel, 2] += t                     # lifted: the slot [gate_z - t, gate_z] is open
+            wb[sel] = len(sc.bodies)
+            sc.bodies.append(Body(name, Linear((0.0, 0.0, -p.shutter_speed), t_gate, t_gate + t / p.shutter_speed)))
+        sc.wall_body = wb
+        self.n_slot = int(sum(sel.sum() for _, sel in shutters))
+        self.t_closed = t_gate + t / p.shutter_speed
         for name, x0, x1, sgn in (("gate_left", 0.0, p.L / 2, -1.0), ("gate_right", p.L / 2, p.L, 1.0)):
             # a slab longer than the tank along y so that only its upper, lower and inner faces are wetted
             slab = Box((x0 - (1.0 if sgn < 0 else 0.0), -1.0, p.gate_z - t),
                        (x1 + (1.0 if sgn > 0 else 0.0), p.W + 1.0, p.gate_z))
-            mot = Linear((sgn * p.gate_speed, 0.0, 0.0), 0.0, travel / p.gate_speed)
+            mot = Linear((sgn * p.gate_speed, 0.0, 0.0), 0.0, t_gate)
             append_body(sc, slab, Body(name, mot), p.d0, p.h_factor, (x0, 0.0, p.gate_z - t), (x1, p.W, p.gate_z))
         self.top = top
         sc.box_hi = np.array([p.L + t, p.W + t, top + 1.5])       # room for splash above the walls

@@ -27,11 +27,15 @@ class Params(ISPHParams):
     W: float = 0.2           # tank width (y), m
     H: float = 0.2           # water depth, m
     freeboard: float = 0.05  # wall height above the still water, m
+    velocity_noise: float = 0.0   # m/s: rms of a random initial velocity (seeded); the stability check
+    seed: int = 1
 
     def validate(self):
         errs = super().validate() + self.lattice_errors(("L", "W", "H"), 4)
         if self.freeboard < 0:
             errs.append("freeboard must be >= 0")
+        if self.velocity_noise < 0:
+            errs.append("velocity_noise must be >= 0")
         return errs
 
 
@@ -46,6 +50,10 @@ class Hydrostatic(Case):
         sc, self.band = solid_scene(Container((0, 0, 0), (p.L, p.W, p.H)), p.d0, p.h_factor, (0, 0, 0),
                                     (p.L, p.W, p.H), (-t, -t, -t), (p.L + t, p.W + t, top),
                                     wet_box=((0, 0, 0), (p.L, p.W, top)))
+        if p.velocity_noise > 0:
+            # independent Gaussian components of rms velocity_noise / sqrt(3) each: |v| has rms velocity_noise
+            rng = np.random.default_rng(p.seed)
+            sc.fluid_v = rng.normal(0.0, p.velocity_noise / math.sqrt(3.0), (len(sc.fluid_x), 3))
         return sc
 
     def probes(self):
@@ -76,6 +84,7 @@ class Hydrostatic(Case):
             "p_bottom_rel_error_step1": abs(float(pb[k1]) - pth_bottom) / pth_bottom,
             "p_profile_rel_l2": l2,
             "max_speed": float(speed.max()),
+            "rms_speed": float(np.sqrt(np.mean(speed ** 2))),
             "wall_band_fraction": float(self.band.fraction),
         }
 

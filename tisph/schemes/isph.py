@@ -719,6 +719,17 @@ class ISPHScheme:
                 self.ps.x[i] += dt * self.ps.v[i]                              # (2.29)
         return ti.Vector([self.stats[0], self.stats[1]])
 
+    @ti.kernel
+    def fluid_energy(self, n: ti.i32) -> ti.types.vector(2, float):
+        """Kinetic and potential energy of the fluid (J): sum m v^2/2 and -sum m g.x (stability diagnostic)."""
+        ke = 0.0
+        pe = 0.0
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                ke += 0.5 * self.ps.m[i] * self.ps.v[i].norm_sqr()
+                pe -= self.ps.m[i] * self.g.dot(self.ps.x[i])
+        return ti.Vector([ke, pe])
+
     # ------------------------------------------------------------------ driver
     def _timed(self, phase, fn, *args):
         t0 = time.perf_counter()

@@ -147,6 +147,7 @@ class Simulation:
             self.probe_names += [c if k == 0 else f"{c}_{k}" for c in vwm.columns()]
         if self.vwm:
             self.probe_names.append("n_fluid")
+        self.probe_names += ["fluid_ke", "fluid_pe"]
         self.recorders = []
         for pr in rec_probes:
             if pr.plane is None:
@@ -200,6 +201,8 @@ class Simulation:
             row += vwm.row()
         if self.vwm:
             row.append(float(self.ps.count(FLUID)))
+        e = self.scheme.fluid_energy(self.ps.n)
+        row += [float(e[0]), float(e[1])]
         for rec in self.recorders:
             rec.record(self.scheme.t, solved=self.scheme.step_count > 0)
         self.probe_t.append(self.scheme.t)
