@@ -36,6 +36,29 @@ def test_hydrostatic_coarse(tmp_out):
                                                 "bodies", "wavemaker", "other"}
     assert os.path.exists(os.path.join(tmp_out, "probes.csv"))
     assert os.path.exists(os.path.join(tmp_out, "plots", "pressure_vs_depth.png"))
+    # energy diagnostic: at rest the kinetic energy is ~0 and the potential energy is M g z_mean of the
+    # column (z_mean = H/2 = 0.1 m on the lattice), and a resting tank gains no energy
+    ke, pe = res.probe_values["fluid_ke"], res.probe_values["fluid_pe"]
+    mass = float(res.cols["m"][res.fluid_mask()].sum())
+    assert pe[0] == pytest.approx(mass * 9.81 * 0.1, rel=1e-6)
+    assert ke[0] == 0.0
+    assert ke.max() < 0.5 * mass * 0.02 ** 2           # every particle slower than the max_speed bound
+    assert (ke + pe).max() - (ke[0] + pe[0]) < 1e-3 * pe[0]
+
+
+@pytest.mark.xfail(strict=True, reason="known instability (session 5): a resting tank whose particles get a "
+                   "0.02 m/s random velocity gains energy (KE x80 in 0.3 s) and blows up at t = 0.5 s, with "
+                   "either pressure gradient, alpha up to 0.1, LES on or off; see README 'Stability'")
+def test_perturbed_resting_tank_gains_no_energy(tmp_out):
+    """A closed system with only viscous dissipation cannot gain energy: after random particle velocities of
+    rms 0.02 m/s the total (kinetic + potential) energy must stay below its initial value plus 10 % of the
+    initial kinetic energy (the margin covers the kinetic energy the first projection may move around)."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.3, velocity_noise=0.02)
+    res = sim.run()
+    ke, pe = res.probe_values["fluid_ke"], res.probe_values["fluid_pe"]
+    e = ke + pe
+    assert res.summary["status"] == "ok", res.summary.get("reason")
+    assert e.max() - e[0] < 0.1 * ke[0]
 
 
 def test_snapshots_open_and_match_particles(tmp_out):
