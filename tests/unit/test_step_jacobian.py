@@ -1,0 +1,17 @@
+"""scripts/step_jacobian.py on the smallest tank the case accepts (4 x 4 x 4, d0 = 0.05; ~1 min): the step map of a resting tank is a small perturbation of
+the identity (positions move by dt v, velocities change by O(dt) accelerations), so every eigenvalue lies
+within a few per cent of the unit circle; the script must run and report such a spectrum."""
+import math
+
+import pytest
+
+from scripts import step_jacobian
+
+pytestmark = pytest.mark.regression
+
+
+def test_step_jacobian_spectrum_of_a_tiny_tank(capsys):
+    lam = step_jacobian.main(["--d0", "0.05", "--top", "2"])
+    out = capsys.readouterr().out
+    assert "64 fluid particles" in out and "max |eigenvalue|" in out
+    assert math.isfinite(lam) and abs(lam - 1.0) < 0.05
