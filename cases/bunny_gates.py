@@ -80,8 +80,6 @@ class BunnyGates(BunnyStatic):
                                wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
         self.n_removed = sc.notes["n_fluid_enclosed_removed"]
-        # slots in the end walls through which the gates leave: no tank wall particle there, so that a gate
-        # passing through never overlaps the tank's own wall band (the slot is above the settled water)
         # the gates leave through slots in the end walls, so that a moving gate never overlaps the tank's own
         # wall band; each end wall above the slot is a body of its own ("shutter") that starts lifted by the
         # slot height and slides down to close the slot once its gate has passed (the settled water and the
@@ -100,7 +98,7 @@ class BunnyGates(BunnyStatic):
             wb[sel] = len(sc.bodies)
             sc.bodies.append(Body(name, Linear((0.0, 0.0, -p.shutter_speed), t_gate, t_gate + t / p.shutter_speed)))
         sc.wall_body = wb
-        self.n_slot = int(sum(sel.sum() for _, sel in shutters))
+        self.n_shutter = int(sum(sel.sum() for _, sel in shutters))
         self.t_closed = t_gate + t / p.shutter_speed
         for name, x0, x1, sgn in (("gate_left", 0.0, p.L / 2, -1.0), ("gate_right", p.L / 2, p.L, 1.0)):
             # a slab longer than the tank along y so that only its upper, lower and inner faces are wetted
