@@ -15,7 +15,6 @@ layer (free surface) and the layers next to the side walls, and its peak particl
 A tank of 5 x 5 x 5 particles (d0 = 0.04, the default) needs 751 steps: about a minute on one core.
 """
 import argparse
-import dataclasses
 import os
 import sys
 import tempfile
@@ -23,24 +22,6 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-
-
-def parse_set(items, params):
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise SystemExit(f"--set {item!r}: expected NAME=VALUE")
-        k, v = item.split("=", 1)
-        if k not in params.__dataclass_fields__:
-            raise SystemExit(f"--set {k}: no such parameter of the hydrostatic case")
-        cur = getattr(params, k)
-        if isinstance(cur, bool):
-            out[k] = v.lower() in ("1", "true", "yes", "on")
-        elif isinstance(cur, (int, float)):
-            out[k] = type(cur)(float(v)) if isinstance(cur, float) else int(v)
-        else:
-            out[k] = v
-    return out
 
 
 def main(argv=None):
@@ -52,17 +33,18 @@ def main(argv=None):
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     a = ap.parse_args(argv)
 
+    from cases.hydrostatic import Hydrostatic
+    from tisph.cli import UsageError, build_params
+    size = f"{a.size!r}"
+    try:
+        # the same --set parsing and validation as scripts/run.py (a user mistake is one line, exit status 2)
+        p = build_params(Hydrostatic, [f"L={size}", f"W={size}", f"H={size}"] + a.set, d0=a.d0, t_end=1.0)
+    except UsageError as exc:
+        ap.error(str(exc))
     from tisph import backend
     backend.init(threads=1)
-    from cases.hydrostatic import Hydrostatic, Params
     from tisph.kinds import FLUID
     from tisph.simulation import Simulation
-
-    p = dataclasses.replace(Params(), d0=a.d0, L=a.size, W=a.size, H=a.size, t_end=1.0)
-    p = dataclasses.replace(p, **parse_set(a.set, p))
-    errs = p.validate()
-    if errs:
-        raise SystemExit("invalid parameters: " + "; ".join(errs))
     out = tempfile.mkdtemp(prefix="tisph_jac_")
     sim = Simulation(Hydrostatic(p), out, quiet=True, solver_defaults=dict(rtol=1e-13, atol=1e-30))
     sch, ps = sim.scheme, sim.ps
@@ -86,7 +68,7 @@ def main(argv=None):
         ps.p.from_numpy(P0)
         sch.step()
         if not np.array_equal(ps.pid.to_numpy()[:n], pid0):
-            raise SystemExit("the neighbour sort reordered the particles: use a smaller --eps")
+            ap.exit(2, "step_jacobian.py: the neighbour sort reordered the particles; use a smaller --eps\n")
         return np.concatenate([(ps.x.to_numpy()[fl] - X0[fl]).ravel(), ps.v.to_numpy()[fl].ravel()])
 
     zero = np.zeros((nf, 3))

@@ -15,3 +15,16 @@ def test_step_jacobian_spectrum_of_a_tiny_tank(capsys):
     out = capsys.readouterr().out
     assert "64 fluid particles" in out and "max |eigenvalue|" in out
     assert math.isfinite(lam) and abs(lam - 1.0) < 0.05
+
+
+@pytest.mark.parametrize("args, words", [(["--set", "nope=1"], "unknown parameter"),
+                                         (["--d0", "0.03"], "must be a multiple of d0"),
+                                         (["--set", "alpha=x"], "expected a number")])
+def test_step_jacobian_bad_input_exits_2(args, words):
+    import os
+    import subprocess
+    import sys
+    script = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "step_jacobian.py")
+    r = subprocess.run([sys.executable, script, *args], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert words in r.stderr and "Traceback" not in r.stderr
