@@ -86,19 +86,15 @@ class BunnyGates(BunnyStatic):
         # splash against the end walls then see a closed wall)
         t_gate = (p.L / 2 + t) / p.gate_speed          # each gate leaves the tank through its end wall
         xw, zw = sc.wall_x[:, 0], sc.wall_x[:, 2]
-        shutters = []
+        wb = np.full(len(sc.wall_x), -1, dtype=np.int32)
         for name, side in (("shutter_left", xw < 0), ("shutter_right", xw > p.L)):
             sel = side & (zw > p.gate_z - t)
             if not sel.any():
                 raise CaseError("no end-wall particle above the gates: the tank is too low")
-            shutters.append((name, sel))
-        wb = np.full(len(sc.wall_x), -1, dtype=np.int32)
-        for name, sel in shutters:
             sc.wall_x[sel, 2] += t                     # lifted: the slot [gate_z - t, gate_z] is open
             wb[sel] = len(sc.bodies)
             sc.bodies.append(Body(name, Linear((0.0, 0.0, -p.shutter_speed), t_gate, t_gate + t / p.shutter_speed)))
         sc.wall_body = wb
-        self.n_shutter = int(sum(sel.sum() for _, sel in shutters))
         self.t_closed = t_gate + t / p.shutter_speed
         for name, x0, x1, sgn in (("gate_left", 0.0, p.L / 2, -1.0), ("gate_right", p.L / 2, p.L, 1.0)):
             # a slab longer than the tank along y so that only its upper, lower and inner faces are wetted
