@@ -108,3 +108,28 @@ def test_unstable_run_stops_with_reason_and_summary(tmp_out):
     assert s["status"] == "failed"
     assert "Courant" in s["reason"] or "left the domain" in s["reason"]
     assert res.summary["steps"] < 600
+
+
+@pytest.mark.parametrize("wall_divergence", ["mirror", "body"])
+def test_adjoint_wall_pairs_keep_the_resting_column(tmp_out, wall_divergence):
+    """The adjoint wall pairs (walls in div(v*), pair-closure pressure in the gradient) keep the lattice at rest
+    as an exact discrete state: the wall terms of both operators vanish on the resting column, so the bounds
+    are those of the default walls (module notes of tisph.schemes.isph), at d0 = 0.04 over 0.1 s."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.04, t_end=0.1, wall_divergence=wall_divergence)
+    res = sim.run()
+    m = res.summary["metrics"]
+    assert res.summary["status"] == "ok", res.summary.get("reason")
+    assert m["max_speed"] < 1e-3
+    assert m["p_bottom_rel_error"] < 0.01
+
+
+def test_pair_collisions_do_not_touch_the_lattice(tmp_path):
+    """collision_distance = 0.8 d0 acts only on pairs closer than 0.8 d0: on the resting lattice (nearest
+    neighbour d0) the run must be the one without collisions, bit for bit in the pressures."""
+    out = {}
+    for c in (0.0, 0.8):
+        sim = make_sim(Hydrostatic, str(tmp_path / f"c{c}"), d0=0.04, t_end=0.02, collision_distance=c)
+        res = sim.run()
+        assert res.summary["status"] == "ok"
+        out[c] = res.cols["p"]
+    assert (out[0.0] == out[0.8]).all()

@@ -62,6 +62,23 @@ sensor peaks of p* = 5. (Using the level-0 pair closure p_j = p_i + rho0 f.(x_j 
 neighbours in the corrector as well was tried and dropped: it breaks the resting tank, 24 % bottom error
 after 0.2 s at d0 = 0.02; the corrector uses the mapped wall pressure (3.13).)
 
+Adjoint wall pairs (``wall_divergence = mirror | body``, opt-in) and pair collisions
+-----------------------------------------------------------------------------------
+A projection cannot create kinetic energy when its gradient G is minus the adjoint of its divergence D
+(sum_i V_i v_i.G p_i = -sum_i V_i p_i D v_i). With the pair closure p_j = p_i + rho0 f.(x_j - x_i) for the
+wall neighbours in G the wall terms carry no pressure unknown, and the divergences that are adjoint to it are:
+for the difference form (the ``corrected`` gradient without its renormalisation) D_i = sum_fluid V_j (v_j -
+v_i).grad W_ij + sum_wall V_j 2 (v*_wall - v*_i).grad W_ij (``mirror``: each wall neighbour carries v*_i
+reflected about the wall's v*); for the symmetric form (2.33) the factor is 1 (``body``: the wall neighbour
+moves with the body, v*_wall = v_wall + dt (g - a_wall)). Both keep the resting column an exact discrete
+state (every wall term vanishes on it). Measured (README, "Stability checks"): they remove the wall-seated
+oscillatory modes of the default walls; what is left is fluid-fluid *pairing* (two particles closing to
+0.3-0.6 d0, kernel density up to 1.6 rho0), which the difference gradient cannot resist because a pair has
+one pressure. ``collision_distance`` c > 0 adds MPS-style pair collisions: two fluid particles closer than c
+d0 that approach each other lose the share (1 + e)/2 of their relative normal speed each (e =
+``collision_restitution``), which conserves momentum and only removes kinetic energy; on a lattice
+(nearest neighbour d0) it never acts.
+
 Free-surface Dirichlet value
 ----------------------------
 Setting p = 0 at surface-particle *centres* puts the free surface d0/2 too low and costs rho0 g d0/2 everywhere
@@ -114,7 +131,11 @@ class ISPHScheme:
         self.vwm_version = int(getattr(cfg, "vwm_version", 0))
         self.vwm_dirichlet = self.vwm_version == 1
         self.vwm_div = bool(getattr(cfg, "vwm_divergence", True))
-        self.wall_div = {"none": 0, "moving": 1, "all": 2}[getattr(cfg, "wall_divergence", "none")]
+        self.wall_div = {"none": 0, "moving": 1, "all": 2, "mirror": 3, "body": 4}[getattr(cfg, "wall_divergence", "none")]
+        # "mirror": the wall pair whose divergence and gradient are adjoint (module notes); the corrector then
+        # takes each wall neighbour's pressure from the level-0 pair closure
+        self.pair_gradient = self.wall_div >= 3 and cfg.sgfgp_level == 0
+        self.wall_factor = 2.0 if self.wall_div == 3 else 1.0
         self.bodies = []                                       # tisph.motion.Body, index = ps.body
         self.stats = ti.field(dtype=f, shape=2)                # 0 max speed, 1 NaN count
         # constants frozen into the kernels
@@ -137,6 +158,8 @@ class ISPHScheme:
         self.wall_guard = bool(cfg.wall_guard)
         self.guard_gap = float(cfg.wall_guard_gap) * cfg.d0
         self.clip_negative = bool(cfg.clip_negative_pressure)
+        self.collision_r = float(getattr(cfg, "collision_distance", 0.0)) * cfg.d0
+        self.collision_e = float(getattr(cfg, "collision_restitution", 0.2))
         self.cs_delta2 = (cfg.cs * cfg.d0) ** 2                # (Cs Delta)^2, Delta = d0 (2.39)
         # CSR buffers (host arrays the kernels fill in place; grown on demand)
         self._alloc_csr(max(1, ps.capacity), max(1, ps.capacity) * 60)
@@ -340,7 +363,7 @@ class ISPHScheme:
                 # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
                 # so a resting or uniformly moving fluid next to the cells has no spurious divergence
                 self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.ps.a[i])
-            elif ti.static(self.wall_div > 0) and self.ps.kind[i] == WALL:
+            elif ti.static(0 < self.wall_div < 3) and self.ps.kind[i] == WALL:
                 # the same for wall particles (used in div(v*) only when wall_divergence asks for them): the
                 # mapped velocity at t^{n+1/2} back to t^n plus dt (g - a_wall)
                 ab = self.body_acceleration(i)
@@ -365,6 +388,16 @@ class ISPHScheme:
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
                         dv += self.ps.m[j] * (self.vs[j] - self.vs[i]).dot(gradW)   # (2.34)
+                    if ti.static(self.wall_div >= 3):
+                        if kj == WALL:
+                            # mirror: the wall neighbour carries the reflection of v*_i about the wall's own
+                            # v* = v_wall + dt (g - a_wall), so (v*_j - v*_i) = 2 (v*_wall - v*_i): the
+                            # adjoint of the pair-closure gradient (module notes)
+                            xij = self.ps.x[i] - self.ps.x[j]
+                            r = xij.norm()
+                            gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
+                            vsw = self.body_velocity(j) + dt * (self.g - 0.5 * self.body_acceleration(j))
+                            dv += self.ps.m[j] * self.wall_factor * (vsw - self.vs[i]).dot(gradW)
             self.div[i] = dv / (self.rho0 * self.lam)
 
     # ------------------------------------------------------------------ step 5: PPE assembly
@@ -681,6 +714,10 @@ class ISPHScheme:
                     gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
                     V = self.ps.m[j] / self.rho0
                     pj = self.ps.p[j]
+                    if ti.static(self.pair_gradient):
+                        if self.ps.kind[j] == WALL:
+                            # the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) (3.12), as in the PPE
+                            pj = self.ps.p[i] + self.rho0 * self.neumann(i, j).dot(self.ps.x[j] - self.ps.x[i])
                     gsym += V * (self.ps.p[i] + pj) * gradW                    # (2.33), rho = rho0
                     if ti.static(self.corrected_gradient):
                         gdif += V * (pj - self.ps.p[i]) * gradW
@@ -711,6 +748,28 @@ class ISPHScheme:
                     ti.atomic_add(self.stats[1], 1.0)
                 else:
                     ti.atomic_max(self.stats[0], s)
+        if ti.static(self.collision_r > 0.0):
+            # pair collisions (MPS-style): two fluid particles closer than collision_distance d0 that approach
+            # each other exchange momentum so that their relative normal speed reverses to e times itself
+            # (momentum conserved, kinetic energy only lost); vs holds the result, read in the next loop
+            for i in range(n):
+                if self.ps.kind[i] == FLUID:
+                    dvc = ti.Vector([0.0, 0.0, 0.0])
+                    for k in range(self.ps.nbr_count[i]):
+                        j = self.grid.nbr[i, k]
+                        if self.ps.kind[j] == FLUID:
+                            xij = self.ps.x[i] - self.ps.x[j]
+                            r = xij.norm()
+                            if r < self.collision_r and r > 1e-12 * h:
+                                nn = xij / r
+                                un = (self.ps.v[i] - self.ps.v[j]).dot(nn)
+                                if un < 0.0:
+                                    dvc -= 0.5 * (1.0 + self.collision_e) * un * nn
+                    self.vs[i] = self.ps.v[i] + dvc
+            for i in range(n):
+                if self.ps.kind[i] == FLUID:
+                    self.ps.a[i] += (self.vs[i] - self.ps.v[i]) / dt
+                    self.ps.v[i] = self.vs[i]
         # positions in a second loop: the gradients above read the neighbours' positions, which must all be
         # those of the start of the step (moving them in the same loop made the result depend on the order
         # the threads visited the particles)
