@@ -46,9 +46,11 @@ def test_hydrostatic_coarse(tmp_out):
     assert (ke + pe).max() - (ke[0] + pe[0]) < 1e-3 * pe[0]
 
 
-@pytest.mark.xfail(strict=True, reason="known instability (session 5): a resting tank whose particles get a "
-                   "0.02 m/s random velocity gains energy (KE x80 in 0.3 s) and blows up at t = 0.5 s, with "
-                   "either pressure gradient, alpha up to 0.1, LES on or off; see README 'Stability'")
+@pytest.mark.xfail(strict=True, reason="known, reduced (session 6): with the adjoint wall pair and pair "
+                   "collisions (defaults) a resting tank whose particles get a 0.02 m/s random velocity no longer "
+                   "blows up (total energy below its start from 0.1 s to 0.4 s) but gains 0.0004 J = 25 % of its "
+                   "initial kinetic energy in the first 0.03 s and creeps up later (surface pairing); "
+                   "see README 'Stability checks'")
 def test_perturbed_resting_tank_gains_no_energy(tmp_out):
     """A closed system with only viscous dissipation cannot gain energy: after random particle velocities of
     rms 0.02 m/s the total (kinetic + potential) energy must stay below its initial value plus 10 % of the

@@ -24,7 +24,7 @@ def _run(*args, timeout=120):
     (["hydrostatic", "--d0", "-1"], "d0 must be positive"),
     (["hydrostatic", "--d0", "0.03"], "multiple of d0"),
     (["hydrostatic", "--set", "wall_velocity=sticky"], "slip or no_slip"),
-    (["hydrostatic", "--set", "wall_divergence=both"], "none, moving, all, mirror or body"),
+    (["hydrostatic", "--set", "wall_divergence=both"], "auto, none, moving, all, mirror or body"),
     (["hydrostatic", "--set", "collision_distance=1.5"], "collision_distance must lie in [0, 1)"),
     (["hydrostatic", "--d00", "0.1"], "unknown option --d00"),
     (["hydrostatic", "-options_file", "solvers/nope.opts"], "no such file"),

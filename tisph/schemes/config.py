@@ -28,13 +28,15 @@ class ISPHConfig:
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     body_impermeability: float = 0.0  # moving bodies: share of the relative normal velocity removed per step
-    wall_divergence: str = "none"    # wall particles in div(v*): "none", "moving" (bodies only) or "all";
-    #                                  "mirror" / "body": adjoint wall pairs with the pair-closure gradient
+    wall_divergence: str = "auto"    # wall particles in div(v*): "none", "moving" (bodies only) or "all";
+    #                                  "mirror" / "body": adjoint wall pairs with the pair-closure gradient;
+    #                                  "auto": body at SGFGP level 0, none at levels 1 and 2
+    # (collision_distance / collision_restitution: pair collisions, below)
     vwm_divergence: bool = True      # wave-maker cells' prescribed velocity enters div(v*)
     vwm_follow: float = 0.0          # set from the wave-maker spec (default 1) by the simulation
     vwm_version: int = 0             # wave-maker cells in the scene: 0 none, 1 or 2 (set by the simulation)
-    collision_distance: float = 0.0  # pair collisions below this distance (in d0); 0 = off
-    collision_restitution: float = 0.2
+    collision_distance: float = 0.8  # pair collisions below this distance (in d0); 0 = off
+    collision_restitution: float = 0.0
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
     max_neighbors: int | None = None
@@ -52,6 +54,13 @@ class ISPHConfig:
     @property
     def support(self) -> float:
         return 2.0 * self.h
+
+    def wall_divergence_value(self) -> str:
+        """The wall divergence in effect: "auto" is the adjoint pair "body" at SGFGP level 0 (its pair-closure
+        gradient is the level-0 closure) and "none" at levels 1 and 2."""
+        if self.wall_divergence == "auto":
+            return "body" if self.sgfgp_level == 0 else "none"
+        return self.wall_divergence
 
     def n_fs_value(self) -> int:
         if self.n_fs is not None:
@@ -78,8 +87,8 @@ class ISPHConfig:
             errs.append(f"surface_offset must lie in [0, 1] d0 (got {self.surface_offset})")
         if self.pressure_gradient not in ("symmetric", "corrected"):
             errs.append(f"pressure_gradient must be symmetric or corrected (got {self.pressure_gradient!r})")
-        if self.wall_divergence not in ("none", "moving", "all", "mirror", "body"):
-            errs.append(f"wall_divergence must be none, moving, all, mirror or body (got {self.wall_divergence!r})")
+        if self.wall_divergence not in ("auto", "none", "moving", "all", "mirror", "body"):
+            errs.append(f"wall_divergence must be auto, none, moving, all, mirror or body (got {self.wall_divergence!r})")
         if not 0.0 <= self.collision_distance < 1.0:
             errs.append(f"collision_distance must lie in [0, 1) d0 (got {self.collision_distance})")
         if not 0.0 <= self.collision_restitution <= 1.0:

@@ -28,7 +28,10 @@ Order of a step (METHOD.md steps 1-9; thesis equation numbers in brackets):
 
 Which terms carry the wall (the consistency check of METHOD.md step 7)
 -----------------------------------------------------------------------
-The wall enters the PPE **only** through the Neumann term; div(v*) sums over fluid neighbours only.
+Since session 6 the default (``wall_divergence = auto`` -> ``body`` at level 0) also puts the walls into
+div(v*) and takes the pair closure below for the wall pressure in the corrector: the adjoint wall pair of
+the section "Adjoint wall pairs" further down. With ``wall_divergence = none`` (the earlier default) the
+wall enters the PPE **only** through the Neumann term; div(v*) sums over fluid neighbours only.
 For a wall neighbour j of fluid particle i the level-0 closure keeps the offset of the marker from i
 (METHOD.md step 7, "carrying the marker's offset as a known term"):
 
@@ -131,7 +134,7 @@ class ISPHScheme:
         self.vwm_version = int(getattr(cfg, "vwm_version", 0))
         self.vwm_dirichlet = self.vwm_version == 1
         self.vwm_div = bool(getattr(cfg, "vwm_divergence", True))
-        self.wall_div = {"none": 0, "moving": 1, "all": 2, "mirror": 3, "body": 4}[getattr(cfg, "wall_divergence", "none")]
+        self.wall_div = {"none": 0, "moving": 1, "all": 2, "mirror": 3, "body": 4}[cfg.wall_divergence_value()]
         # "mirror": the wall pair whose divergence and gradient are adjoint (module notes); the corrector then
         # takes each wall neighbour's pressure from the level-0 pair closure
         self.pair_gradient = self.wall_div >= 3 and cfg.sgfgp_level == 0
