@@ -1,4 +1,4 @@
-"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); runs through, does not settle (README).
+"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); settles to within 7 % at d0 = 0.02 (README).
 
 The bunny (``stanford_bunny/bun_zipper.ply`` through the data registry, z-up, holes closed) stands on the
 floor of a 0.3 x 0.3 m tank. Above it a 0.20 m deep layer of water rests on two horizontal gate plates
@@ -34,6 +34,9 @@ class Params(ISPHParams):
     alpha: float = 0.01
     output_every: float = 0.05
     clip_negative_pressure: bool = True   # falling water and splash: no tension
+    # the adjoint wall pair and pair collisions (README "Stability checks", session 6): energy never rises
+    wall_divergence: str = "auto"
+    collision_distance: float = 0.8
     lost_particles: str = "remove"        # splash that leaves the box is counted in n_lost, the run goes on
     L: float = 0.3
     W: float = 0.3

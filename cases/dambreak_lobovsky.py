@@ -46,6 +46,9 @@ class Params(ISPHParams):
     epsilon: float = 0.0
     les: bool = True
     clip_negative_pressure: bool = True   # violent free-surface flow: no tension (README, method notes)
+    # the adjoint wall pair and pair collisions (README "Stability checks", session 6): energy never rises
+    wall_divergence: str = "auto"
+    collision_distance: float = 0.8
     lost_particles: str = "remove"        # spray that leaves the box is counted in n_lost, the run goes on
     probe_every: float = 0.0     # every step
     L: float = 1.61              # tank length (x)

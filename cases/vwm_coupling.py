@@ -47,6 +47,9 @@ class Params(ISPHParams):
     probe_every: float = 0.02
     lost_particles: str = "remove"
     clip_negative_pressure: bool = True   # as the reference
+    # the adjoint wall pair and pair collisions (README "Stability checks", session 6): energy never rises
+    wall_divergence: str = "auto"
+    collision_distance: float = 0.8
 
     def auto_dt(self):
         return 0.05 * self.d0

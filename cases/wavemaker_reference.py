@@ -43,6 +43,7 @@ class Params(ISPHParams):
     probe_every: float = 0.02
     lost_particles: str = "remove"
     wall_divergence: str = "auto"     # walls and plates in div(v*) (adjoint pair "body"): the water follows a retreating plate
+    collision_distance: float = 0.8   # pair collisions (README "Stability checks")
     clip_negative_pressure: bool = True
 
     def auto_dt(self):

@@ -115,13 +115,13 @@ class ISPHParams:
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     les: bool = False
-    collision_distance: float = 0.8   # pair collisions of fluid particles closer than this (in d0); 0 = off
+    collision_distance: float = 0.0   # pair collisions of fluid particles closer than this (in d0); 0 = off
     collision_restitution: float = 0.0
     vwm_divergence: bool = True   # wave-maker cells' prescribed velocity enters div(v*)
     body_impermeability: float = 0.0  # moving bodies: share of the relative normal velocity removed per step
-    wall_divergence: str = "auto"  # wall particles in div(v*) with v* = v_wall + dt (g - a): none, moving, all;
+    wall_divergence: str = "none"  # wall particles in div(v*) with v* = v_wall + dt (g - a): none, moving, all;
     #                                mirror, body: adjoint wall pairs (ISPH module notes, README "Stability checks");
-    #                                auto: body at SGFGP level 0, none at levels 1 and 2
+    #                                auto: body at SGFGP level 0, none at levels 1 and 2 (the violent cases' default)
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     courant_max: float = 0.5
     output_every: float = 0.0     # snapshot interval (s); 0: none
@@ -173,7 +173,8 @@ class ISPHParams:
                          alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
                          wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les, cs=self.cs,
                          lost_particles=self.lost_particles, lost_fraction_max=self.lost_fraction_max,
-                         wall_divergence=self.wall_divergence,
+                         wall_divergence=self.wall_divergence, collision_distance=self.collision_distance,
+                         collision_restitution=self.collision_restitution,
                          pressure_gradient=self.pressure_gradient)
         errs += cfg.validate()
         return errs

@@ -28,14 +28,14 @@ class ISPHConfig:
     lost_fraction_max: float = 0.01   # with "remove": stop once more than this share of the fluid has left
     wall_guard_gap: float = 0.25      # the guard's smallest distance to a wall surface, in d0
     body_impermeability: float = 0.0  # moving bodies: share of the relative normal velocity removed per step
-    wall_divergence: str = "auto"    # wall particles in div(v*): "none", "moving" (bodies only) or "all";
+    wall_divergence: str = "none"    # wall particles in div(v*): "none", "moving" (bodies only) or "all";
     #                                  "mirror" / "body": adjoint wall pairs with the pair-closure gradient;
     #                                  "auto": body at SGFGP level 0, none at levels 1 and 2
     # (collision_distance / collision_restitution: pair collisions, below)
     vwm_divergence: bool = True      # wave-maker cells' prescribed velocity enters div(v*)
     vwm_follow: float = 0.0          # set from the wave-maker spec (default 1) by the simulation
     vwm_version: int = 0             # wave-maker cells in the scene: 0 none, 1 or 2 (set by the simulation)
-    collision_distance: float = 0.8  # pair collisions below this distance (in d0); 0 = off
+    collision_distance: float = 0.0  # pair collisions below this distance (in d0); 0 = off
     collision_restitution: float = 0.0
     les: bool = False                # Smagorinsky LES (2.39)-(2.43), nu_T = (cs d0)^2 |S|
     cs: float = 0.2
