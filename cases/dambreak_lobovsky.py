@@ -14,6 +14,9 @@ the wall band, 3 d0) whose upstream face is at x = 0.6 m; it starts at full spee
 to its wetted face, so the Neumann term needs no acceleration) and stops once its lower edge is at the tank
 top. The tank width need not be a multiple of d0: the column is filled with the lattice rows that fit,
 centred across the width, and ``fluid_volume_ratio`` in the metrics says how much water that is.
+Since session 6 the case runs with the adjoint wall pair (``wall_divergence = auto``) and pair collisions
+(``collision_distance = 0.8``): the total energy never rises above its initial value (README, "Stability
+checks"); ``--set wall_divergence=none --set collision_distance=0`` gives the earlier scheme.
 """
 from __future__ import annotations
 

@@ -13,6 +13,8 @@ across the interface (``p_jump_rms``: RMS over time and the five plate lines of 
 p(x_w + d0/2) - p(x_w - d0/2) between the coupled run and the reference, over rho0 g h).
 The reference is read from ``runs/wavemaker_reference_<D>`` (``--set reference=DIR`` for another), made by
 ``python scripts/run.py wavemaker_reference --d0 D --out runs/wavemaker_reference_<D>``.
+Both cases run with the adjoint wall pair and pair collisions (session 6; README "Stability checks"), so a
+reference made before session 6 should be re-made.
 """
 from __future__ import annotations
 
