@@ -30,6 +30,7 @@ from cases.bunny_static import Params as _StaticParams
 @dataclass
 class Params(ISPHParams):
     d0: float = 0.01
+    dt: float = 0.0                 # 0: 0.05 d0 s/m (1e-3 at d0 = 0.02; the fixed 1e-3 hit Courant 0.5 at 0.01)
     t_end: float = 3.0
     alpha: float = 0.01
     output_every: float = 0.05
@@ -50,6 +51,9 @@ class Params(ISPHParams):
     mesh: str = "bun_zipper.ply"
     scale: float = 1.0
     data_dir: str = ""
+
+    def auto_dt(self):
+        return 0.05 * self.d0
 
     def validate(self):
         errs = super().validate() + self.lattice_errors(("L", "W", "H", "gate_z"), 8)
