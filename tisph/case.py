@@ -169,12 +169,6 @@ class ISPHParams:
             errs.append(f"n_fs must be >= 0 (got {self.n_fs})")
         if self.output_every < 0 or self.probe_every < 0:
             errs.append("output_every and probe_every must be >= 0")
-        cfg = ISPHConfig(d0=self.d0, dt=self.effective_dt(), rho0=self.rho0, nu=self.nu, h_factor=self.h_factor,
-                         alpha=self.alpha, epsilon=self.epsilon, sgfgp_level=self.sgfgp_level,
-                         wall_velocity=self.wall_velocity, surface_offset=self.surface_offset, les=self.les, cs=self.cs,
-                         lost_particles=self.lost_particles, lost_fraction_max=self.lost_fraction_max,
-                         wall_divergence=self.wall_divergence, collision_distance=self.collision_distance,
-                         collision_restitution=self.collision_restitution,
-                         pressure_gradient=self.pressure_gradient)
+        cfg = ISPHConfig.from_params(self)
         errs += cfg.validate()
         return errs

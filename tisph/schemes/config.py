@@ -55,6 +55,18 @@ class ISPHConfig:
     def support(self) -> float:
         return 2.0 * self.h
 
+    @classmethod
+    def from_params(cls, params) -> "ISPHConfig":
+        """The scheme configuration of a case's parameters: every field the two share (dt from
+        ``effective_dt`` when the params have it, n_fs = 0 meaning derived). Used both to validate a case's
+        parameters and to build its scheme, so that no switch is checked in one place and missed in the other."""
+        kw = {k: getattr(params, k) for k in cls.__dataclass_fields__ if hasattr(params, k)}
+        if hasattr(params, "effective_dt"):
+            kw["dt"] = params.effective_dt()
+        if not kw.get("n_fs"):
+            kw["n_fs"] = None
+        return cls(**kw)
+
     def wall_divergence_value(self) -> str:
         """The wall divergence in effect: "auto" is the adjoint pair "body" at SGFGP level 0 (its pair-closure
         gradient is the level-0 closure) and "none" at levels 1 and 2."""

@@ -135,8 +135,8 @@ class ISPHScheme:
         self.vwm_dirichlet = self.vwm_version == 1
         self.vwm_div = bool(getattr(cfg, "vwm_divergence", True))
         self.wall_div = {"none": 0, "moving": 1, "all": 2, "mirror": 3, "body": 4}[cfg.wall_divergence_value()]
-        # "mirror": the wall pair whose divergence and gradient are adjoint (module notes); the corrector then
-        # takes each wall neighbour's pressure from the level-0 pair closure
+        # "mirror" / "body": the wall pairs whose divergence and gradient are adjoint (module notes); the
+        # corrector then takes each wall neighbour's pressure from the level-0 pair closure
         self.pair_gradient = self.wall_div >= 3 and cfg.sgfgp_level == 0
         self.wall_factor = 2.0 if self.wall_div == 3 else 1.0
         self.bodies = []                                       # tisph.motion.Body, index = ps.body
@@ -161,8 +161,8 @@ class ISPHScheme:
         self.wall_guard = bool(cfg.wall_guard)
         self.guard_gap = float(cfg.wall_guard_gap) * cfg.d0
         self.clip_negative = bool(cfg.clip_negative_pressure)
-        self.collision_r = float(getattr(cfg, "collision_distance", 0.0)) * cfg.d0
-        self.collision_e = float(getattr(cfg, "collision_restitution", 0.2))
+        self.collision_r = float(cfg.collision_distance) * cfg.d0
+        self.collision_e = float(cfg.collision_restitution)
         self.cs_delta2 = (cfg.cs * cfg.d0) ** 2                # (Cs Delta)^2, Delta = d0 (2.39)
         # CSR buffers (host arrays the kernels fill in place; grown on demand)
         self._alloc_csr(max(1, ps.capacity), max(1, ps.capacity) * 60)
@@ -379,28 +379,29 @@ class ISPHScheme:
                 for k in range(self.ps.nbr_count[i]):
                     j = self.grid.nbr[i, k]
                     # fluid and wave-maker cells (boundary particles with prescribed velocity); walls enter
-                    # through the Neumann term only (module notes)
+                    # through the Neumann term only, unless wall_divergence asks for them (module notes)
                     kj = self.ps.kind[j]
                     use = kj == FLUID or (ti.static(self.vwm_div) and kj == VWM)
                     if ti.static(self.wall_div == 2):
                         use = use or kj == WALL
                     elif ti.static(self.wall_div == 1):
                         use = use or (kj == WALL and self.ps.body[j] >= 0)
-                    if use:
+                    pair = 0
+                    if ti.static(self.wall_div >= 3):
+                        if kj == WALL:
+                            pair = 1
+                    if use or pair == 1:
                         xij = self.ps.x[i] - self.ps.x[j]
                         r = xij.norm()
                         gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
-                        dv += self.ps.m[j] * (self.vs[j] - self.vs[i]).dot(gradW)   # (2.34)
-                    if ti.static(self.wall_div >= 3):
-                        if kj == WALL:
-                            # mirror: the wall neighbour carries the reflection of v*_i about the wall's own
-                            # v* = v_wall + dt (g - a_wall), so (v*_j - v*_i) = 2 (v*_wall - v*_i): the
-                            # adjoint of the pair-closure gradient (module notes)
-                            xij = self.ps.x[i] - self.ps.x[j]
-                            r = xij.norm()
-                            gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
+                        dvj = self.vs[j] - self.vs[i]
+                        if pair == 1:
+                            # adjoint wall pair: the wall neighbour moves with the body, v* = v_wall + dt (g -
+                            # a_wall) ("body"), or carries v*_i reflected about that ("mirror", twice the
+                            # difference): the adjoint of the pair-closure gradient (module notes)
                             vsw = self.body_velocity(j) + dt * (self.g - 0.5 * self.body_acceleration(j))
-                            dv += self.ps.m[j] * self.wall_factor * (vsw - self.vs[i]).dot(gradW)
+                            dvj = self.wall_factor * (vsw - self.vs[i])
+                        dv += self.ps.m[j] * dvj.dot(gradW)   # (2.34)
             self.div[i] = dv / (self.rho0 * self.lam)
 
     # ------------------------------------------------------------------ step 5: PPE assembly

@@ -48,15 +48,7 @@ class RunResult:
 
 
 def isph_config_from(params) -> ISPHConfig:
-    names = ISPHConfig.__dataclass_fields__.keys()
-    kw = {k: getattr(params, k) for k in names if hasattr(params, k)}
-    if hasattr(params, "effective_dt"):
-        kw["dt"] = params.effective_dt()
-    if not kw.get("n_fs"):
-        kw["n_fs"] = None
-    if "probe_every" in kw:
-        kw.pop("probe_every")
-    return ISPHConfig(**kw)
+    return ISPHConfig.from_params(params)
 
 
 class Simulation:
