@@ -137,7 +137,14 @@ class VWMCoupling(Case):
         # the reference's pressure carries a noise of +-15 % after t = 3 s (see wavemaker_reference): the
         # deviations are also given for both series averaged over 0.2 s
         k = max(1, int(round(0.2 / max(p.probe_every, 1e-12))))
-        for name, key in (("head", "box_head"), ("count", "box_count")):
+        # the box measures: the share of each particle's d0 cube inside the box (``box_volume``, ``box_head_v``;
+        # continuous in the positions) and, as "_sharp", the thesis' count of particle centres (it jumps by a
+        # whole lattice column, 10 % of the box at the zoom reference's 0.2 m, when a column crosses a face)
+        smooth = "box_volume" in ref and "box_volume" in pv
+        keys = [("head", "box_head_v"), ("count", "box_volume"), ("head_sharp", "box_head"),
+                ("count_sharp", "box_count")] if smooth else [("head", "box_head"), ("count", "box_count")]
+        out["box_measure"] = "cube share" if smooth else "sharp count (reference made before box_volume existed)"
+        for name, key in keys:
             r = np.interp(tt, ref["t"], ref[key])
             s = pv[key][sel] * scale
             dev = np.abs(s - r) / np.maximum(np.abs(r), 1e-12)

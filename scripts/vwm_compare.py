@@ -20,7 +20,8 @@ def main(argv):
         return 2
     from tisph.registry import load_case
     keys = ["head_max_rel_dev", "head_max_rel_dev_smoothed", "count_max_rel_dev", "count_max_rel_dev_smoothed",
-            "head_mean_rel_dev", "count_mean_rel_dev", "p_jump_rms", "created", "removed"]
+            "head_mean_rel_dev", "count_mean_rel_dev", "head_sharp_max_rel_dev", "count_sharp_max_rel_dev",
+            "p_jump_rms", "created", "removed"]
     print("| run | " + " | ".join(keys) + " |")
     print("|---|" + "---|" * len(keys))
     for d in argv:

@@ -111,3 +111,20 @@ def test_smagorinsky_viscosity_of_a_shear_flow(tmp_path):
     assert interior.sum() > 8
     expect = (0.2 * p.d0) ** 2 * gamma
     assert np.allclose(nut[interior], expect, rtol=0.03)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.3, 0.5, 0.9])
+def test_box_share_gives_the_fluid_volume_of_a_lattice_at_any_offset(offset):
+    """A lattice of spacing d0 filling more than the box: the cube shares add up to the box volume / d0^3 (the
+    sharp count of centres would change by a whole column of 5 x 4 particles as the offset moves)."""
+    from tisph.simulation.simulation import box_share
+    d0 = 0.1
+    g = (np.arange(-5, 25) + 0.5 + offset) * d0
+    x = np.stack(np.meshgrid(g, (np.arange(4) + 0.5) * d0, (np.arange(5) + 0.5) * d0, indexing="ij"),
+                 axis=-1).reshape(-1, 3)
+    lo, hi = np.array([0.6, 0.0, 0.0]), np.array([1.6, 0.4, 0.5])
+    w = box_share(x, lo, hi, d0)
+    assert w.sum() == pytest.approx(10 * 4 * 5, rel=1e-12)
+    assert np.all((w >= 0) & (w <= 1))
+    # a particle centred on the box's face counts by half
+    assert box_share(np.array([[0.6, 0.2, 0.25]]), lo, hi, d0)[0] == pytest.approx(0.5)

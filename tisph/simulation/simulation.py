@@ -30,6 +30,16 @@ from ..vwm import VirtualWaveMaker, VWMRecorder
 from .probes import ProbeSet
 
 
+def box_share(x, lo, hi, d0):
+    """The share of each particle's cube of side d0 (centred on it) that lies inside the box [lo, hi): the
+    particle counts by that share in a box probe's ``_volume`` and ``_head_v`` columns. A sharp count jumps by a
+    whole lattice column when a column crosses the box's face (10 % of the count of a box 10 columns long);
+    the share changes continuously with the positions and gives the box's fluid volume / d0^3 exactly on a
+    lattice, whatever the lattice's offset from the box."""
+    a = np.clip((np.minimum(x + 0.5 * d0, hi) - np.maximum(x - 0.5 * d0, lo)) / d0, 0.0, 1.0)
+    return np.prod(a, axis=1)
+
+
 @dataclass
 class RunResult:
     case: object
@@ -130,7 +140,7 @@ class Simulation:
         self.probe_set = ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, csv_probes, scheme=self.scheme)
         self.probe_names = list(self.probe_set.columns)
         for pr in self.box_probes:
-            self.probe_names += [f"{pr.name}_count", f"{pr.name}_head"]
+            self.probe_names += [f"{pr.name}_count", f"{pr.name}_head", f"{pr.name}_volume", f"{pr.name}_head_v"]
         for k, vwm in enumerate(self.vwm):
             self.probe_names += [c if k == 0 else f"{c}_{k}" for c in vwm.columns()]
         if self.vwm:
@@ -184,10 +194,12 @@ class Simulation:
             v = self.ps.v.to_numpy()[:n][fl]
             p = self.ps.p.to_numpy()[:n][fl]
             g = self.cfg.g
+            head = p / (self.cfg.rho0 * g) + np.sum(v ** 2, axis=1) / (2 * g) + x[:, 2]
             for pr in self.box_probes:
-                inside = np.all((x >= np.asarray(pr.point, float)) & (x < np.asarray(pr.box_hi, float)), axis=1)
-                head = p[inside] / (self.cfg.rho0 * g) + np.sum(v[inside] ** 2, axis=1) / (2 * g) + x[inside, 2]
-                row += [float(inside.sum()), float(head.sum())]
+                lo, hi = np.asarray(pr.point, float), np.asarray(pr.box_hi, float)
+                inside = np.all((x >= lo) & (x < hi), axis=1)
+                w = box_share(x, lo, hi, self.cfg.d0)
+                row += [float(inside.sum()), float(head[inside].sum()), float(w.sum()), float(w @ head)]
         for vwm in self.vwm:
             row += vwm.row()
         if self.vwm:
