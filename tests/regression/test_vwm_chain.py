@@ -38,8 +38,11 @@ def test_reference_record_drives_the_coupled_run(tmp_path):
     assert s["status"] == "ok", s.get("reason")
     assert s["wavemakers"][0]["version"] == 2 and s["wavemakers"][0]["follow"] == 0.5
     m = s["metrics"]
-    # before the wave arrives, both runs hold still water: the box agrees to the particle
-    assert m["count_max_rel_dev"] == 0.0
+    # before the wave arrives, both runs hold still water: the box agrees to the particle, and its fluid
+    # volume (cube shares) to a thousandth
+    assert m["box_measure"] == "cube share"
+    assert m["count_sharp_max_rel_dev"] == 0.0
+    assert m["count_max_rel_dev"] < 1e-3
     assert m["head_max_rel_dev"] < 0.01
     assert r1.probe_values["vwm_cells"][0] == 3 * 10 * 5   # rows below the 1 m level
     on_disk = json.load(open(os.path.join(out, "summary.json")))

@@ -156,3 +156,29 @@ def test_uniform_current_on_a_curved_bed_has_the_exact_convection(form, tol):
         assert err == pytest.approx(drag, rel=0.1)         # the known first-order error of the face form
     else:
         assert err < tol * drag
+
+
+def test_cross_convection_reads_a_shoreline_film_with_its_own_depth():
+    """A current (U, V) = (0.3, 0.5) m/s over a film of 2 um next to 5 mm deep water. The cross term
+    d(u v D)/dy of the deep row's x-faces takes v on the film row from the y-faces' discharge over their own
+    depth; dividing that discharge by the film's x-face depth (what the face form does) reads v ~ 600 V and
+    once turned Thacker's receding shoreline into 100 m/s films. The tendency stays within the physical
+    scale u (u D_x + v D_y), here about U V (5 mm) / dy."""
+    nx, ny, dx, U, V = 8, 4, 0.02, 0.3, 0.5
+    D = np.array([0.0, 2e-6, 5e-3, 5e-3])[None, :].repeat(nx, 0)
+    h = np.full((nx, ny), 0.01)
+    eta = D - h
+    M = np.zeros((nx + 1, ny))
+    N = np.zeros((nx, ny + 1))
+    M[1:-1] = U * D[1:]                       # uniform depth along x: the face depth is the cell depth
+    N[:, 1:-1] = V * 0.5 * (D[:, :-1] + D[:, 1:])
+    tend = []
+    for conv in (True, False):
+        m = SWEModel(nx, ny, dx, dx, convection=conv, eps_dry=1e-7)
+        m.set_state(h, eta, M=M, N=N)
+        dt = 1e-6                              # the positivity cap 0.25 D dx / dt stays far away
+        m.momentum(dt, *m._kinds, 0.0, 0.0, 0.0, 0.0)
+        tend.append(m.Mn.to_numpy())
+    conv_x = (tend[1] - tend[0]) / dt          # = d(u^2 D)/dx + d(u v D)/dy at each x-face
+    scale = U * V * 5e-3 / dx
+    assert np.abs(conv_x[2:-2, 2]).max() < 2.0 * scale

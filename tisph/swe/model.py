@@ -17,7 +17,9 @@ Leap-frog: eta lives at whole steps n, M and N at half steps n + 1/2. One step i
    convection (the upwind side chosen by the sign of M, resp. of the 4-point average Nbar) and the same in y:
    by default (``convection_depth = "downstream"``) the flux of momentum leaving a face's downstream cell is
    the face's velocity squared times that cell's depth, u_f^2 D_cell (for the cross term u_f v_f times the
-   depth at the downstream corner), so that the difference across a face takes two cell depths on either
+   depth at the downstream corner, v being the four neighbouring y-faces' discharge over their own mean
+   depth: dividing their mean N by the x-face's depth, as the face form does, reads a shoreline film's N
+   with the wrong depth, up to 100 m/s in Thacker's first steps), so that the difference across a face takes two cell depths on either
    side of it: exact to second order for a uniform current over a curved bed. ``"face"`` is TUNAMI-N2's
    upwinded face flux M^2/D_f, whose difference is shifted by dx/2 upstream: a drag u^2 (dx/2) |h''| per
    area that damps a uniform current (Thacker: amplitude 0.943 after one period at dx = 0.02, against
@@ -43,8 +45,9 @@ Boundaries per side (``left`` x = x0, ``right``, ``bottom`` y = y0, ``top``):
 * ``level``: prescribed total water level eta_in(t) in a ghost cell (with the boundary cell's depth), the
   boundary flux from the momentum equation (no convection).
 
-The time step is fixed and chosen by the caller (CFL: dt <= dx / sqrt(2 g h_max) in 2D); :meth:`courant`
-reports (sqrt(g D) + |u|) dt / dx for the guard.
+The time step is fixed and chosen by the caller (CFL: dt <= dx / sqrt(2 g h_max) in 2D); :meth:`diagnostics`
+reports (sqrt(g D) + |u|) dt / dx for the guard, u being the mean of the cell's face velocities M / D_f (the
+cell's discharge over its own depth would read a film draining between deeper faces as several m/s).
 """
 import numpy as np
 import taichi as ti
@@ -234,6 +237,32 @@ class SWEModel:
         return s
 
     @ti.func
+    def nbar_D(self, i, j):
+        """Mean depth of the y-faces that nbar(i, j) averages: nbar / nbar_D is their mean velocity."""
+        s = 0.0
+        if i <= 0:
+            s = 0.5 * (self.yface_D(0, j) + self.yface_D(0, j + 1))
+        elif i >= self.nx:
+            s = 0.5 * (self.yface_D(self.nx - 1, j) + self.yface_D(self.nx - 1, j + 1))
+        else:
+            s = 0.25 * (self.yface_D(i - 1, j) + self.yface_D(i, j) + self.yface_D(i - 1, j + 1)
+                        + self.yface_D(i, j + 1))
+        return s
+
+    @ti.func
+    def mbar_D(self, i, j):
+        """Mean depth of the x-faces that mbar(i, j) averages."""
+        s = 0.0
+        if j <= 0:
+            s = 0.5 * (self.xface_D(i, 0) + self.xface_D(i + 1, 0))
+        elif j >= self.ny:
+            s = 0.5 * (self.xface_D(i, self.ny - 1) + self.xface_D(i + 1, self.ny - 1))
+        else:
+            s = 0.25 * (self.xface_D(i, j - 1) + self.xface_D(i + 1, j - 1) + self.xface_D(i, j)
+                        + self.xface_D(i + 1, j))
+        return s
+
+    @ti.func
     def mbar(self, i, j):
         """M averaged to the y-face (i, j)."""
         s = 0.0
@@ -296,8 +325,11 @@ class SWEModel:
                         Do = self.xface_D(i, j)
                         if jo >= 0 and jo < self.ny:
                             Do = 0.5 * (Do + self.xface_D(i, jo))
-                        gi = Mo * Nb / (Df * Df) * Do
-                        gl = self.M[i, l] * self.nbar(i, l) / (Dl * Dl) * Dc
+                        # v from the y-faces' own depths (Nb / Df would read a film's N with the wrong depth)
+                        vj = Nb / ti.max(self.nbar_D(i, j), self.eps)
+                        vl = self.nbar(i, l) / ti.max(self.nbar_D(i, l), self.eps)
+                        gi = Mo / Df * vj * Do
+                        gl = self.M[i, l] / Dl * vl * Dc
                     if Nb >= 0.0:
                         c += (gi - gl) / self.dy
                     else:
@@ -339,8 +371,10 @@ class SWEModel:
                         Do = self.yface_D(i, j)
                         if io >= 0 and io < self.nx:
                             Do = 0.5 * (Do + self.yface_D(io, j))
-                        gi = No * Mb / (Df * Df) * Do
-                        gl = self.N[l, j] * self.mbar(l, j) / (Dl * Dl) * Dc
+                        uj = Mb / ti.max(self.mbar_D(i, j), self.eps)
+                        ul = self.mbar(l, j) / ti.max(self.mbar_D(l, j), self.eps)
+                        gi = No / Df * uj * Do
+                        gl = self.N[l, j] / Dl * ul * Dc
                     if Mb >= 0.0:
                         c += (gi - gl) / self.dx
                     else:
@@ -424,8 +458,12 @@ class SWEModel:
             if not (self.eta[i, j] == self.eta[i, j]):
                 self.red[2] = 1.0
             if d > d_min:
-                u = 0.5 * (self.M[i, j] + self.M[i + 1, j]) / d
-                v = 0.5 * (self.N[i, j] + self.N[i, j + 1]) / d
+                # the cell's velocity from its faces' velocities (a film between deeper faces would read
+                # M / D_cell >> the flow's velocity)
+                u = 0.5 * (self.M[i, j] / ti.max(self.xface_D(i, j), d)
+                           + self.M[i + 1, j] / ti.max(self.xface_D(i + 1, j), d))
+                v = 0.5 * (self.N[i, j] / ti.max(self.yface_D(i, j), d)
+                           + self.N[i, j + 1] / ti.max(self.yface_D(i, j + 1), d))
                 sp = ti.sqrt(u * u + v * v)
                 if not (sp == sp):
                     self.red[2] = 1.0
