@@ -111,6 +111,17 @@ class ISPHConfig:
             errs.append("lost_fraction_max must lie in [0, 1]")
         if not 0.0 < self.cs <= 1.0:
             errs.append(f"cs (Smagorinsky constant) must lie in (0, 1] (got {self.cs})")
+        for name in ("impermeability", "body_impermeability"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                errs.append(f"{name} must lie in [0, 1] (the share of the normal velocity removed per step; "
+                            f"got {getattr(self, name)})")
+        if not 0.0 <= self.wall_guard_gap <= 0.5:
+            errs.append(f"wall_guard_gap must lie in [0, 0.5] d0 (a resting lattice sits at d0/2 off a wall; "
+                        f"got {self.wall_guard_gap})")
+        if not self.courant_max > 0.0:
+            errs.append(f"courant_max must be positive (got {self.courant_max})")
+        if self.max_neighbors is not None and self.max_neighbors < 1:
+            errs.append(f"max_neighbors must be at least 1 (got {self.max_neighbors})")
         if self.rho0 <= 0 or self.nu < 0:
             errs.append("rho0 must be positive and nu non-negative")
         return errs
