@@ -61,3 +61,14 @@ def test_broken_user_case_file(tmp_path):
 def test_list():
     r = _run("--list")
     assert r.returncode == 0 and "hydrostatic" in r.stdout
+
+
+def test_dfsph_benchmark_without_splishsplash_exits_2(tmp_path):
+    """scripts/bench_dfsph.py needs a python with pysplishsplash: a missing one or one without the package is a
+    one-line error, not a traceback (the benchmark itself runs by hand; README "Throughput")."""
+    script = os.path.join(ROOT, "scripts", "bench_dfsph.py")
+    for py in (str(tmp_path / "nope" / "python"), sys.executable):
+        r = subprocess.run([sys.executable, script, "--splash-python", py, "--out", str(tmp_path / "o")],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2, (r.stdout, r.stderr)
+        assert "Traceback" not in r.stderr and "error:" in r.stderr
