@@ -316,8 +316,8 @@ class SWEModel:
                 l = j + 1
             if l >= 0 and l < self.ny:
                 if self.xface_ok(i, l):
-                    gi = Mo * Nb / Df
-                    gl = self.M[i, l] * self.nbar(i, l) / self.xface_D(i, l)
+                    gi = 0.0
+                    gl = 0.0
                     if ti.static(self.downstream):
                         Dl = ti.max(self.xface_D(i, l), self.eps)
                         Dc = 0.5 * (self.xface_D(i, j) + self.xface_D(i, l))   # the corner between rows j and l
@@ -330,6 +330,9 @@ class SWEModel:
                         vl = self.nbar(i, l) / ti.max(self.nbar_D(i, l), self.eps)
                         gi = Mo / Df * vj * Do
                         gl = self.M[i, l] / Dl * vl * Dc
+                    else:                                  # the face form (TUNAMI-N2)
+                        gi = Mo * Nb / Df
+                        gl = self.M[i, l] * self.nbar(i, l) / self.xface_D(i, l)
                     if Nb >= 0.0:
                         c += (gi - gl) / self.dy
                     else:
@@ -362,8 +365,8 @@ class SWEModel:
                 l = i + 1
             if l >= 0 and l < self.nx:
                 if self.yface_ok(l, j):
-                    gi = No * Mb / Df
-                    gl = self.N[l, j] * self.mbar(l, j) / self.yface_D(l, j)
+                    gi = 0.0
+                    gl = 0.0
                     if ti.static(self.downstream):
                         Dl = ti.max(self.yface_D(l, j), self.eps)
                         Dc = 0.5 * (self.yface_D(i, j) + self.yface_D(l, j))   # the corner between columns i and l
@@ -375,6 +378,9 @@ class SWEModel:
                         ul = self.mbar(l, j) / ti.max(self.mbar_D(l, j), self.eps)
                         gi = No / Df * uj * Do
                         gl = self.N[l, j] / Dl * ul * Dc
+                    else:
+                        gi = No * Mb / Df
+                        gl = self.N[l, j] * self.mbar(l, j) / self.yface_D(l, j)
                     if Mb >= 0.0:
                         c += (gi - gl) / self.dx
                     else:
