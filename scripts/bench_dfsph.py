@@ -182,4 +182,8 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except RuntimeError as exc:          # a run that did not finish: say which and where its log is
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)
