@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tisph.case import CaseError, ISPHParams, Probe
+from tisph.case import CaseError, ImpactParams, Probe
 from tisph.geometry import Box, Container
 from tisph.geometry.scene import append_body, band_thickness, solid_scene
 from tisph.motion import Body, Linear
@@ -30,7 +30,7 @@ from cases.bunny_static import Params as _StaticParams
 
 
 @dataclass
-class Params(ISPHParams):
+class Params(ImpactParams):
     d0: float = 0.01
     dt: float = 0.0                 # 0: 0.05 d0 s/m (1e-3 at d0 = 0.02; the fixed 1e-3 hit Courant 0.5 at 0.01)
     t_end: float = 3.0
@@ -40,10 +40,6 @@ class Params(ISPHParams):
     alpha: float = 0.01
     output_every: float = 0.05
     clip_negative_pressure: bool = True   # falling water and splash: no tension
-    # the adjoint wall pair and pair collisions (README "Stability checks", session 6): energy never rises
-    wall_divergence: str = "auto"
-    collision_distance: float = 0.8
-    thin_walls: bool = True               # the ears are thinner than d0 (README "Geometry")
     lost_particles: str = "remove"        # splash that leaves the box is counted in n_lost, the run goes on
     L: float = 0.3
     W: float = 0.3
@@ -90,7 +86,7 @@ class BunnyGates(BunnyStatic):
         # water above the gates only: the fill box starts on the gates' upper face
         sc, band = solid_scene(tank, p.d0, p.h_factor, (0, 0, p.gate_z), (p.L, p.W, p.gate_z + p.H),
                                (-t, -t, -t), (p.L + t, p.W + t, top + (t if p.lid else 0.0)),
-                               wet_box=((0, 0, 0), (p.L, p.W, top)), thin=p.thin_walls)
+                               wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
         self.n_removed = sc.notes["n_fluid_enclosed_removed"]
         # the gates leave through slots in the end walls, so that a moving gate never overlaps the tank's own

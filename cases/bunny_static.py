@@ -26,7 +26,6 @@ class Params(ISPHParams):
     W: float = 0.3
     H: float = 0.25
     freeboard: float = 0.03
-    thin_walls: bool = True         # the ears are thinner than d0 (README "Geometry")
     mesh: str = "bun_zipper.ply"    # any of the registry's bunny files, or a path to your own STL/PLY/OBJ
     scale: float = 1.0
     data_dir: str = ""
@@ -74,7 +73,7 @@ class BunnyStatic(Case):
         self.solid = Container((0, 0, 0), (p.L, p.W, p.H)) | m
         top = p.H + p.freeboard
         sc, band = solid_scene(self.solid, p.d0, p.h_factor, (0, 0, 0), (p.L, p.W, p.H), (-t, -t, -t),
-                               (p.L + t, p.W + t, top), wet_box=((0, 0, 0), (p.L, p.W, top)), thin=p.thin_walls)
+                               (p.L + t, p.W + t, top), wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
         self.n_removed = sc.notes["n_fluid_enclosed_removed"]
         ctr = 0.5 * (lo + hi)

@@ -52,7 +52,7 @@ class Hydrostatic(Case):
         top = p.H + p.freeboard
         sc, self.band = solid_scene(Container((0, 0, 0), (p.L, p.W, p.H)), p.d0, p.h_factor, (0, 0, 0),
                                     (p.L, p.W, p.H), (-t, -t, -t), (p.L + t, p.W + t, top),
-                                    wet_box=((0, 0, 0), (p.L, p.W, top)), thin=p.thin_walls)
+                                    wet_box=((0, 0, 0), (p.L, p.W, top)))
         if p.velocity_noise > 0:
             # independent Gaussian components of rms velocity_noise / sqrt(3) each: |v| has rms velocity_noise
             rng = np.random.default_rng(p.seed)

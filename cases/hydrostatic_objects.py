@@ -57,7 +57,7 @@ class HydrostaticObjects(Case):
         top = p.H + p.freeboard
         sc, band = solid_scene(solid, p.d0, p.h_factor, (0, 0, 0), (p.L, p.W, p.H),
                                (-t, -t, -t), (p.L + t, p.W + t, top),
-                               wet_box=((0, 0, 0), (p.L, p.W, top)), thin=p.thin_walls)
+                               wet_box=((0, 0, 0), (p.L, p.W, top)))
         self.band = band
         return sc
 

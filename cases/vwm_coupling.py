@@ -28,14 +28,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from cases import _wavetank as wt
-from tisph.case import Case, CaseError, ISPHParams
+from tisph.case import Case, CaseError, ImpactParams
 from tisph.vwm import ISPHRecord, InflowPlane, WaveMakerSpec
 
 WM_CASES = {1: (2, 3), 2: (2, 0), 3: (0, 0)}
 
 
 @dataclass
-class Params(ISPHParams):
+class Params(ImpactParams):
     d0: float = 0.1
     dt: float = 0.0               # 0: 0.05 d0 s/m (as the reference)
     t_end: float = 0.0            # 0: the span of the record
@@ -59,9 +59,6 @@ class Params(ISPHParams):
     probe_every: float = 0.02
     lost_particles: str = "remove"
     clip_negative_pressure: bool = True   # as the reference
-    # the adjoint wall pair and pair collisions (README "Stability checks", session 6): energy never rises
-    wall_divergence: str = "auto"
-    collision_distance: float = 0.8
 
     def auto_dt(self):
         return 0.05 * self.d0

@@ -24,12 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from cases import _wavetank as wt
-from tisph.case import Case, ISPHParams, Probe
+from tisph.case import Case, ImpactParams, Probe
 from tisph.vwm import InflowPlane
 
 
 @dataclass
-class Params(ISPHParams):
+class Params(ImpactParams):
     d0: float = 0.1
     dt: float = 0.0               # 0: 0.05 d0 s/m
     t_end: float = 6.0
@@ -42,8 +42,6 @@ class Params(ISPHParams):
     record_layers: int = 20       # transition layers with recorded pressure (version 1 needs 5 + 15)
     probe_every: float = 0.02
     lost_particles: str = "remove"
-    wall_divergence: str = "auto"     # walls and plates in div(v*) (adjoint pair "body"): the water follows a retreating plate
-    collision_distance: float = 0.8   # pair collisions (README "Stability checks")
     clip_negative_pressure: bool = True
 
     def auto_dt(self):

@@ -12,7 +12,7 @@ import hashlib
 import os
 from dataclasses import dataclass, field
 
-from .case import CaseError
+from .errors import CaseError
 
 
 class DataError(CaseError):

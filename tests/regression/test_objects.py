@@ -2,7 +2,7 @@
 
 Bounds: at d0 = 0.02 the objects are 2-4 particles across, yet the SGFGP closure is exact for a resting
 column, so the fluid profile and the pressure on the objects' surfaces must stay within 2 % and 3 % of
-hydrostatic (the issue's acceptance at d0 = 0.01 is 4 % and 6 %), nothing may enter the objects.
+hydrostatic (the acceptance at d0 = 0.01 is 4 % and 6 %), nothing may enter the objects.
 """
 import numpy as np
 import pytest
@@ -91,7 +91,7 @@ class _Shelf:
     """Water resting on a shelf 0.3 d0 thick that spans a 0.2 x 0.2 m tank."""
 
     @staticmethod
-    def case(thin):
+    def case():
         from dataclasses import dataclass
 
         from tisph.case import Case, ISPHParams
@@ -114,33 +114,28 @@ class _Shelf:
                 solid = Container((0, 0, 0), (0.2, 0.2, 0.4)) | self.shelf
                 sc, _ = solid_scene(solid, d0, self.params.h_factor, (0, 0, 0.12), (0.2, 0.2, 0.22),
                                     (-3 * d0, -3 * d0, -3 * d0), (0.2 + 3 * d0, 0.2 + 3 * d0, 0.4),
-                                    wet_box=((0, 0, 0), (0.2, 0.2, 0.4)), thin=thin)
+                                    wet_box=((0, 0, 0), (0.2, 0.2, 0.4)))
                 return sc
 
         Shelf.Params = Params
         return Shelf
 
 
-@pytest.mark.parametrize("thin", [True, False])
-def test_water_rests_on_a_shelf_thinner_than_the_lattice(tmp_out, thin):
+def test_water_rests_on_a_shelf_thinner_than_the_lattice(tmp_out):
     """0.1 m of water (500 particles) on a 6 mm shelf: at d0 = 0.02 no lattice point lies inside the shelf.
     With the thin-part wall particles (band.py: the lattice layers at z = 0.09 and 0.11, their surface at
     themselves) the water rests on it, as on any wall: after 0.3 s no particle is below the shelf's top
-    face and none moves faster than 0.02 m/s (the resting-tank bound). Without them the shelf holds no
-    wall particle and the water falls through it toward the floor (0.1 m below)."""
-    cls = _Shelf.case(thin)
+    face and none moves faster than 0.02 m/s (the resting-tank bound)."""
+    cls = _Shelf.case()
     sim = make_sim(cls, tmp_out)
     res = sim.run()
     fl = res.fluid_mask()
     z = res.cols["x"][fl][:, 2]
     below = int((z < 0.106).sum())
-    if thin:
-        assert res.summary["status"] == "ok", res.summary.get("reason")
-        assert res.summary["n_wall_thin"] >= 100           # at least the layer over the shelf
-        assert below == 0
-        assert float(np.linalg.norm(res.cols["v"][fl], axis=1).max()) < 0.02
-    else:
-        assert below > 100
+    assert res.summary["status"] == "ok", res.summary.get("reason")
+    assert res.summary["n_wall_thin"] >= 100           # at least the layer over the shelf
+    assert below == 0
+    assert float(np.linalg.norm(res.cols["v"][fl], axis=1).max()) < 0.02
 
 
 def test_bunny_gates_level_theory_fills_the_tank_with_the_water_and_the_bunny():

@@ -119,7 +119,7 @@ def test_smagorinsky_viscosity_of_a_shear_flow(tmp_path):
     v = c["v"]
     v[:n, 0] = np.where(c["kind"][:n] == 0, gamma * c["x"][:n, 2], 0.0)
     sim.ps.v.from_numpy(v)
-    sch.eddy_viscosity(n)
+    sch.les.eddy_viscosity(n)
     nut = sch.nu_t.to_numpy()[:n]
     x = c["x"][:n]
     p = sim.params
@@ -178,7 +178,7 @@ def _sliding_layers(tmp_path, d0, U, nu, film=False):
     v[:n, 0] = np.where(fl, U, 0.0)
     sim.ps.v.from_numpy(v)
     sch.wall_velocity(n)
-    sch.predictor(n)
+    sch.predictor.predict(n)
     a = (sch.vs.to_numpy()[:n] - v[:n]) / sch.dt - np.array(sim.cfg.gravity)
     x = c["x"][:n]
     mid = fl & np.all(np.abs(x[:, :2] - [0.2, 0.2]) < 2.5 * sim.cfg.h, axis=1)
@@ -215,6 +215,6 @@ def test_werner_wengle_wall_friction_gives_the_wall_stress(tmp_path, film):
     v[:n, 2] = np.where(fl, -0.5, 0.0)
     sim.ps.v.from_numpy(v)
     sim.scheme.wall_velocity(n)
-    sim.scheme.predictor(n)
+    sim.scheme.predictor.predict(n)
     a = (sim.scheme.vs.to_numpy()[:n] - v[:n]) / sim.scheme.dt - np.array(sim.cfg.gravity)
     assert np.allclose(a[mid, :2], 0.0, atol=1e-9)            # (the Morris term acts along z only)

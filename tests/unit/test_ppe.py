@@ -16,8 +16,8 @@ def resting_tank(tmp_path_factory):
     sim = make_sim(Hydrostatic, str(tmp_path_factory.mktemp("ppe")), d0=0.02, alpha=0.0)
     sch = sim.scheme
     sch.prepare()
-    sch.predictor(sim.ps.n)
-    nrows, nnz = sch.assemble()
+    sch.predictor.predict(sim.ps.n)
+    nrows, nnz = sch.ppe.assemble()
     indptr, indices, data, b, x0 = (a.copy() for a in sch.csr(nrows))
     A = sp.csr_matrix((data, indices, indptr), shape=(nrows, nrows))
     cols = sim.ps.to_numpy()
@@ -133,15 +133,26 @@ def test_levels_1_2_are_non_symmetric_and_consistent(tmp_path, level):
     assert sim.solver.ksp_type == "bcgs"                 # non-symmetric default
     sch = sim.scheme
     sch.prepare()
-    sch.predictor(sim.ps.n)
-    nrows, nnz = sch.assemble_coo()
-    A = sp.coo_matrix((sch.data[:nnz], (sch.coo_i[:nnz], sch.indices[:nnz])), shape=(nrows, nrows)).tocsr()
+    sch.predictor.predict(sim.ps.n)
+    nrows, nnz = sch.ppe.assemble_coo()
+    A = sp.coo_matrix((sch.ppe.data[:nnz], (sch.ppe.coo_i[:nnz], sch.ppe.indices[:nnz])), shape=(nrows, nrows)).tocsr()
     A.sum_duplicates()
     asym = abs(A - A.T).max() / abs(A).max()
     assert asym > 1e-3
-    # the wide stencil reaches beyond the particle's own support
     cols = sim.ps.to_numpy()
-    p = sp.linalg.spsolve(A.tocsc(), sch.b[:nrows].copy())
+    # the wide stencil reaches beyond the particle's own support: a wall neighbour's pressure is a mean over
+    # the fluid around that wall particle, so a row couples fluid particles up to two supports apart
+    n = sim.ps.n
+    fluid = cols["kind"][:n] == 0
+    x_row = np.full((nrows, 3), np.nan)
+    x_row[sim.ps.row.to_numpy()[:n][fluid]] = cols["x"][:n][fluid]
+    C = A.tocoo()
+    nz = C.data != 0.0
+    reach = np.linalg.norm(x_row[C.row[nz]] - x_row[C.col[nz]], axis=1)
+    support = 2.0 * sim.params.h_factor * sim.params.d0
+    assert np.isfinite(reach).all()
+    assert reach.max() > 1.2 * support
+    p = sp.linalg.spsolve(A.tocsc(), sch.ppe.b[:nrows].copy())
     z = cols["x"][: sim.ps.n][cols["kind"][: sim.ps.n] == 0][:, 2]
     prm = sim.params
     err = p - prm.rho0 * prm.g * (prm.H - z)

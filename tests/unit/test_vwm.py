@@ -188,7 +188,7 @@ def test_released_volume_is_the_level0_flux(top_row, created, dropped):
     spec = WaveMakerSpec(pl, UniformSource(u=(0.3, 0.0, 0.0), level=0.45), top_row=top_row)
     dt, n_steps = 0.01, 200
     ps = ParticleSet(VirtualWaveMaker.capacity_bound_for(spec, n_steps * dt, dt) + 100)
-    vw = VirtualWaveMaker(ps, None, spec, mass=1.0, rho0=1000.0, gravity=(0.0, 0.0, -9.81))
+    vw = VirtualWaveMaker(ps, spec, mass=1.0, rho0=1000.0, gravity=(0.0, 0.0, -9.81))
     vw.start(0.0)
     wet_rows = 5 if top_row == "fraction" else 4
     assert int(vw.active_np.sum()) == 6 * wet_rows and ps.n == 3 * 6 * wet_rows

@@ -9,8 +9,7 @@ a margin). It also reports how many points a full fill of the solid inside [lo, 
 
 **Parts thinner than the lattice** (a bunny's ears, a thin plate or crown wall): a solid thinner than d0
 may hold no lattice point, so it would have no wall particle and the fluid would flow through it. The band
-can also take the lattice points *outside* the solid within d0 of such a part (``thin=True``; a case's
-``thin_walls``, on by default since session 15): a point
+also takes the lattice points *outside* the solid within d0 of such a part (``thin=True``, the default): a point
 closer than d0 to the surface whose closest surface point c has the solid's far side within d0 behind it
 (sdf sampled at c - u k d0/8, k = 1..8, along the inward normal; any sample outside the solid means thin);
 only closest points on the surface, at the point's distance, count (outside a CSG difference the deciding
@@ -44,7 +43,7 @@ class WallBand:
         return len(self.x) / max(1, self.n_full)
 
 
-def wall_band(solid, d0, lo, hi, thickness, wet_box=None, chunk=200_000, thin=False) -> WallBand:
+def wall_band(solid, d0, lo, hi, thickness, wet_box=None, chunk=200_000, thin=True) -> WallBand:
     pts = lattice_box(lo, hi, d0)
     if len(pts) == 0:
         raise GeometryError("the domain box holds no lattice points")

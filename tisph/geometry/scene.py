@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..case import Scene
+from ..scene import Scene
 from .band import fluid_lattice, wall_band
 from .solids import GeometryError, Union
 
@@ -95,19 +95,17 @@ def band_thickness(d0: float, h_factor: float) -> float:
     return math.ceil(2.0 * h_factor + 0.5) * d0
 
 
-def solid_scene(solid, d0, h_factor, fill_lo, fill_hi, domain_lo, domain_hi, wet_box=None, fluid_keep=None,
-                thin=False):
+def solid_scene(solid, d0, h_factor, fill_lo, fill_hi, domain_lo, domain_hi, wet_box=None, fluid_keep=None):
     """Scene with fluid on the lattice of [fill_lo, fill_hi] outside ``solid`` and SGFGP walls in the band.
 
     ``domain_lo/hi`` bound every particle (neighbour grid); ``wet_box`` is the region the fluid can reach
-    (the band only covers surfaces inside it); ``thin`` adds wall particles for parts thinner than d0
-    (band.py; off by default, a case's ``thin_walls``). Returns (scene, band).
+    (the band only covers surfaces inside it); parts thinner than d0 get wall particles of their own
+    (band.py). Returns (scene, band).
     """
     thick = band_thickness(d0, h_factor)
     fluid = fluid_lattice(solid, d0, fill_lo, fill_hi, fluid_keep)
     n_enclosed = fluid_lattice.last_removed
-    band = wall_band(solid, d0, np.asarray(domain_lo, float), np.asarray(domain_hi, float), thick, wet_box,
-                     thin=thin)
+    band = wall_band(solid, d0, np.asarray(domain_lo, float), np.asarray(domain_hi, float), thick, wet_box)
     fluid = _without_thin(fluid, band, d0)    # lattice points next to a thin part are wall particles
     if len(fluid) == 0:
         raise GeometryError("no fluid particle lies outside the solids inside the fill box")
@@ -129,13 +127,13 @@ def solid_scene(solid, d0, h_factor, fill_lo, fill_hi, domain_lo, domain_hi, wet
     return sc, band
 
 
-def append_body(scene, solid, body, d0, h_factor, lo, hi, wet_box=None, thin=False):
+def append_body(scene, solid, body, d0, h_factor, lo, hi, wet_box=None):
     """Add a moving wall body (:class:`tisph.motion.Body`): the wall band of ``solid`` on the lattice of
     [lo, hi] (within ``wet_box`` if given), tagged with the body's index in ``scene.bodies``. The band is
     built from this solid alone, so its faces that touch other walls at t = 0 (a gate standing on the
     floor) get their own normals, which is what they need once they move apart. Returns the band."""
     thick = band_thickness(d0, h_factor)
-    band = wall_band(solid, d0, np.asarray(lo, float), np.asarray(hi, float), thick, wet_box, thin=thin)
+    band = wall_band(solid, d0, np.asarray(lo, float), np.asarray(hi, float), thick, wet_box)
     if len(band.x) == 0:
         raise GeometryError(f"body {body.name!r} has no wall particle inside its box")
     k = len(scene.bodies)

@@ -1,4 +1,3 @@
-from .config import ISPHConfig
 from .isph import ISPHScheme
 
-__all__ = ["ISPHConfig", "ISPHScheme"]
+__all__ = ["ISPHScheme"]

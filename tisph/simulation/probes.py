@@ -29,6 +29,7 @@ import taichi as ti
 from .. import backend
 from ..kernels import cubic_w
 from ..kinds import FLUID, VWM, WALL
+from ..sph.density import surface_height  # noqa: F401  (probes read levels with it)
 
 KINDS = ("pressure", "elevation", "velocity")
 
@@ -54,10 +55,10 @@ def disk_points(center, normal, radius, n=19):
 class ProbeSet:
     """All probes of a case, sampled by one kernel over their sample points."""
 
-    def __init__(self, ps, grid, h, d0, rho0, probes, scheme=None, points=None):
+    def __init__(self, ps, grid, h, d0, rho0, probes, walls=None, points=None):
         self.ps, self.grid, self.h, self.rho0 = ps, grid, float(h), float(rho0)
-        self.scheme = scheme               # its Neumann vector f(k, j) carries pressures to wall sensors
-        self.has_scheme = scheme is not None
+        self.walls = walls                 # SGFGP walls: their Neumann vector f(k, j) carries pressures to sensors
+        self.has_walls = walls is not None
         self.probes = list(probes)
         pts, self.slices = [], []
         start = 0
@@ -99,7 +100,7 @@ class ProbeSet:
         self.wallmode = ti.field(dtype=ti.i32, shape=max(1, self.m))
         wm = np.zeros(max(1, self.m), dtype=np.int32)
         for pr, sl in zip(self.probes, self.slices):
-            if pr.kind == "pressure" and pr.normal is not None and scheme is not None:
+            if pr.kind == "pressure" and pr.normal is not None and walls is not None:
                 wm[sl] = 1
         self.wallmode.from_numpy(wm)
         allpts = np.concatenate(pts).astype(np.float64) if pts else np.zeros((0, 3))
@@ -155,7 +156,7 @@ class ProbeSet:
                                     best = r2
                                     jn = k
                 pq = 0.0
-                if ti.static(self.has_scheme):
+                if ti.static(self.has_walls):
                     if jn >= 0 and swf > 0:
                         s2 = 0.0
                         for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
@@ -165,7 +166,7 @@ class ProbeSet:
                                     if self.ps.kind[k] == FLUID:
                                         r = (xq - self.ps.x[k]).norm()
                                         if r < 2.0 * h:
-                                            fJ = self.scheme.neumann(k, jn)
+                                            fJ = self.walls.neumann(k, jn)
                                             s2 += cubic_w(r, h) * (self.ps.p[k] + self.rho0 * fJ.dot(xq - self.ps.x[k]))
                         pq = s2 / swf
             self.pval[q] = pq
@@ -193,29 +194,3 @@ class ProbeSet:
             else:
                 row.append(surface_height(self.z[sl], phi[sl], layer=pr.layer, bed_gap=2.0 * self.h))
         return np.array(row)
-
-
-def surface_height(z, phi, threshold=0.5, layer="top", bed_gap=0.0):
-    """Height where phi falls through ``threshold`` (water below, air above); z[0] when dry.
-
-    ``layer = "top"``: the highest such crossing (the surface seen from above); ``"bed"``: the first one
-    above the water standing on the bed, so that water separated from it by air (a sheet running along a
-    lid) is not read as the level. The water stands on the bed when its lowest wet sample is within
-    ``bed_gap`` of z[0] (phi is below 1 next to the bed, where the kernel reaches into the wall); otherwise
-    the bed is dry and the result is z[0]."""
-    wet = phi >= threshold
-    if not wet.any():
-        return float(z[0])
-    if layer == "bed":
-        k0 = int(np.nonzero(wet)[0][0])
-        if z[k0] - z[0] > bed_gap + 1e-12:
-            return float(z[0])
-        dry = np.nonzero(~wet[k0:])[0]
-        k = k0 + int(dry[0]) - 1 if len(dry) else len(z) - 1
-    else:
-        k = int(np.nonzero(wet)[0][-1])
-    if k == len(z) - 1:
-        return float(z[-1])
-    f0, f1 = phi[k], phi[k + 1]
-    s = (f0 - threshold) / (f0 - f1) if f0 != f1 else 0.0
-    return float(z[k] + s * (z[k + 1] - z[k]))

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import backend
-from ..case import params_to_dict
 from ..io import metadata
 from ..io.run_output import loop_phases, write_probes, write_summary
 from ..io.snapshots import SnapshotWriter
@@ -25,8 +24,9 @@ from ..kernels import lattice_kernel_sum
 from ..kinds import FLUID, WALL
 from ..neighbors import NeighborGrid, NeighborOverflow, default_max_neighbors
 from ..particles import ParticleSet
-from ..schemes import ISPHConfig, ISPHScheme
-from ..schemes.isph import StepFailure
+from ..errors import StepFailure
+from ..params import ISPHParams, params_to_dict
+from ..schemes import ISPHScheme
 from ..vwm import VirtualWaveMaker, VWMRecorder
 from .probes import ProbeSet
 
@@ -50,7 +50,7 @@ class RunResult:
     probe_t: np.ndarray
     probe_values: dict         # name -> array
     summary: dict
-    cfg: ISPHConfig
+    cfg: ISPHParams            # the run's parameters with dt and t_end resolved
     scheme: object = None
     extra: dict = field(default_factory=dict)
 
@@ -68,8 +68,8 @@ class Simulation:
         self.quiet = quiet
         self.threads = threads
         p = self.params
-        self.cfg = ISPHConfig.from_params(p)
-        self.t_end = float(p.effective_t_end() if hasattr(p, "effective_t_end") else p.t_end)
+        self.cfg = p.resolved()
+        self.t_end = float(self.cfg.t_end)
         self.output_every = float(output_every if output_every is not None else getattr(p, "output_every", 0.0))
         self.probe_every = float(probe_every if probe_every is not None else getattr(p, "probe_every", 0.0))
         self.probe_each_step = self.probe_every <= 0
@@ -94,12 +94,8 @@ class Simulation:
                 raise ValueError("; ".join(errs))
             if len({sp.version for sp in specs}) > 1:
                 raise ValueError("all wave makers of a scene must use the same version")
-            cfg.vwm_version = int(spec.version)
             if len({sp.follow for sp in specs}) > 1:
                 raise ValueError("all wave makers of a scene must use the same follow")
-            cfg.vwm_follow = float(spec.follow)
-            if spec.version == 1:
-                cfg.vwm_shifting = max(cfg.vwm_shifting, float(spec.shifting))
             extra += VirtualWaveMaker.capacity_bound_for(spec, self.t_end, cfg.dt)
         self.ps = ParticleSet(nf + nw + extra)
         self.mass = cfg.rho0 * cfg.d0 ** 3 / lattice_kernel_sum(cfg.h_factor)
@@ -122,21 +118,19 @@ class Simulation:
             box_hi = np.maximum(box_hi, corners.max(axis=0))
         margin = 2.0 * cfg.support
         self.grid = NeighborGrid(self.ps, box_lo - margin, box_hi + margin,
-                                 cfg.support, cfg.max_neighbors or default_max_neighbors(cfg.h_factor))
+                                 cfg.support, default_max_neighbors(cfg.h_factor))
         defaults = dict(ksp_type="cg", pc_type="jacobi") if cfg.sgfgp_level == 0 else \
             dict(ksp_type="bcgs", pc_type="ilu")
         defaults.update(solver_defaults or {})
         self.solver = PressureSolver(**defaults)
-        self.scheme = ISPHScheme(self.ps, self.grid, cfg, self.solver)
+        bases = np.concatenate([[0], np.cumsum([3 * sp.plane.n_rows for sp in specs])]).astype(int)
+        self.vwm = [VirtualWaveMaker(self.ps, spec, self.mass, cfg.rho0, cfg.gravity, int(b))
+                    for spec, b in zip(specs, bases)]
+        self.scheme = ISPHScheme(self.ps, self.grid, cfg, self.solver, self.vwm)
         if sc.bodies:
             self.scheme.set_bodies(sc.bodies)
-        bases = np.concatenate([[0], np.cumsum([3 * sp.plane.n_rows for sp in specs])]).astype(int)
-        self.vwm = [VirtualWaveMaker(self.ps, self.scheme, spec, self.mass, cfg.rho0, cfg.gravity, int(b))
-                    for spec, b in zip(specs, bases)]
-        if self.vwm:
-            self.scheme.set_wavemaker(self.vwm)
-            for vwm in self.vwm:
-                vwm.start(0.0)
+        for vwm in self.vwm:
+            vwm.start(0.0)
         probes = case.probes()
         self.box_probes = [pr for pr in probes if pr.kind == "box"]
         rec_probes = [pr for pr in probes if pr.kind == "vwm_recorder"]
@@ -144,7 +138,7 @@ class Simulation:
         for pr in self.box_probes:
             if pr.box_hi is None or not np.all(np.asarray(pr.box_hi, float) > np.asarray(pr.point, float)):
                 raise ValueError(f"probe {pr.name}: a box probe needs box_hi above point in x, y and z")
-        self.probe_set = ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, csv_probes, scheme=self.scheme)
+        self.probe_set = ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, csv_probes, walls=self.scheme.walls)
         self.probe_names = list(self.probe_set.columns)
         for pr in self.box_probes:
             self.probe_names += [f"{pr.name}_count", f"{pr.name}_head", f"{pr.name}_volume", f"{pr.name}_head_v"]
@@ -160,7 +154,7 @@ class Simulation:
             os.makedirs(out_dir, exist_ok=True)
 
             def factory(pts):
-                return ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, [], scheme=self.scheme,
+                return ProbeSet(self.ps, self.grid, cfg.h, cfg.d0, cfg.rho0, [], walls=self.scheme.walls,
                                 points=pts).sample_raw
             self.recorders.append(VWMRecorder(os.path.join(out_dir, f"vwm_record_{pr.name}.h5"), pr.plane,
                                               factory, pr.layers, cfg.rho0, cfg.g))
@@ -385,8 +379,9 @@ class Simulation:
                              "mean": sch.dt_sum / sch.step_count, "steps_below_dt": sch.n_short_steps}
                             if cfg.courant_target > 0 and sch.step_count else None),
             "max_courant": float(sch.max_courant),
-            "shifting": ({"A": cfg.shifting, "A_wavemaker_layers": cfg.vwm_shifting,
-                          "max_shift_d0": sch.max_shift / cfg.d0} if sch.shift_on else None),
+            "shifting": ({"A": cfg.shifting, "A_wavemaker_layers": max([float(sp.shifting) for sp in self.vwm_specs
+                                                                   if sp.version == 1], default=0.0),
+                          "max_shift_d0": sch.max_shift / cfg.d0} if sch.shifting.on else None),
             "wall_time_s": float(wall), "setup_s": float(setup), "time_per_phase_s": phases,
             "ksp": {**self.solver.describe(), "iterations_mean": float(its.mean()),
                     "iterations_max": int(its.max())},
@@ -445,8 +440,8 @@ class Simulation:
     def _memory_per_particle(self, n):
         ps_b = self.ps.nbytes_per_particle()
         nbr_b = 4 * self.grid.max_neighbors
-        csr_b = (self.scheme.indices.nbytes + self.scheme.data.nbytes + self.scheme.indptr.nbytes
-                 + self.scheme.b.nbytes + self.scheme.x0.nbytes) / max(1, n)
+        ppe = self.scheme.ppe
+        csr_b = (ppe.indices.nbytes + ppe.data.nbytes + ppe.indptr.nbytes + ppe.b.nbytes + ppe.x0.nbytes) / max(1, n)
         sch_b = (3 + 1) * 8
         return float(ps_b + nbr_b + csr_b + sch_b)
 

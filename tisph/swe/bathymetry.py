@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..case import CaseError
+from ..errors import CaseError
 
 EARTH_RADIUS = 6371.0e3
 

@@ -26,7 +26,8 @@ import numpy as np
 import taichi as ti
 
 from .. import backend
-from ..case import CaseError, params_to_dict
+from ..errors import CaseError, StepFailure
+from ..params import params_to_dict
 from ..io import metadata
 from ..io.run_output import loop_phases, write_probes, write_summary
 from .inflow import InflowLineWriter, StaggeredSampler
@@ -77,8 +78,7 @@ class SWESimulation:
         self.model = SWEModel(sc.nx, sc.ny, sc.dx, sc.dy, g=p.g, eps_dry=p.eps_dry, u_max=p.u_max, bc=sc.bc,
                               convection=bool(getattr(p, "convection", True)),
                               convection_depth=str(p.convection_depth),
-                              conv_depth=float(getattr(p, "conv_depth", 0.0)),
-                              receding_advection=bool(getattr(p, "receding_advection", True)))
+                              conv_depth=float(getattr(p, "conv_depth", 0.0)))
         self.model.set_state(depth, eta, sc.M, sc.N, manning)
         wet = eta + depth > p.eps_dry
         if not wet.any():
@@ -401,10 +401,6 @@ class SWESimulation:
         sc = self.scene
         bc = ", ".join(f"{s}={sc.bc.get(s, 'wall')}" for s in SIDES)
         return f"{sc.nx} x {sc.ny} cells, dx = {sc.dx:g} m, dt = {self.dt:.4g} s, {self.n_steps} steps, bc {bc}"
-
-
-class StepFailure(RuntimeError):
-    pass
 
 
 def map_plots(res: SWERunResult, plot_dir: str) -> list:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..case import CaseError
+from ..errors import CaseError
 
 
 class BoundarySeries:

@@ -313,7 +313,7 @@ class VWMRecorder:
     def record(self, t, solved=True):
         """Append the state at time t; a state before the first pressure solve (t = 0) is skipped (the
         reader holds the first record before it)."""
-        from ..simulation.probes import surface_height
+        from ..sph.density import surface_height
         if not solved:
             return
         p, vel, phi = self.sampler()

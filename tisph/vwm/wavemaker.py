@@ -140,11 +140,11 @@ class WaveMakerSpec:
 
 @ti.data_oriented
 class VirtualWaveMaker:
-    def __init__(self, ps, scheme, spec: WaveMakerSpec, mass: float, rho0: float, gravity, cell_base: int = 0):
+    def __init__(self, ps, spec: WaveMakerSpec, mass: float, rho0: float, gravity, cell_base: int = 0):
         errs = spec.validate()
         if errs:
             raise ValueError("; ".join(errs))
-        self.ps, self.scheme, self.spec = ps, scheme, spec
+        self.ps, self.spec = ps, spec
         pl = spec.plane
         self.plane = pl
         self.d0 = float(pl.d0)
@@ -224,9 +224,12 @@ class VirtualWaveMaker:
         phi = self.spec.wet_fraction(self.row_z.reshape(self.plane.n_s, self.plane.n_z), lev)
         return u, (phi > 0.0).astype(np.int32), phi
 
-    def set_kinematics(self, t, dt):
-        """Before the pressure solve of the step [t, t + dt]: cell velocity U(t + dt/2), acceleration
-        dU/dt, the Neumann vector f = g - a and the fluid's relaxation factors (version 2)."""
+    def set_kinematics(self, t, dt, alpha_share, shift_coefficient=None):
+        """Before the pressure solve of the step [t, t + dt]: the cells' velocity U(t + dt/2) and acceleration
+        dU/dt (the walls take the Neumann vector f = g - a from them); version 2 multiplies the fluid's
+        relaxation share ``alpha_share`` (a field reset to 1 before each step) by the layer factors
+        (4.4)-(4.5); version 1 raises the shifting coefficient ``shift_coefficient`` (a field, None when
+        shifting is off) in its transition layers."""
         # the Level-0 state at t + dt is needed again by advance(): sample it once per step
         u0 = self._end[0] if self._end is not None and self._end[2] == t else self._level0(t)[0]
         u1, wet1, phi1 = self._level0(t + dt)
@@ -235,13 +238,13 @@ class VirtualWaveMaker:
         acc = (u1 - u0) / dt
         self.U.from_numpy(self.U_np)
         self.A.from_numpy(acc)
-        self._set_cells(self.ps.n, ti.Vector(list(self.g)))
-        if self.version == 1 and self.scheme.shift_on and self.spec.shifting > 0:
+        self._set_cells(self.ps.n)
+        if self.version == 1 and shift_coefficient is not None and self.spec.shifting > 0:
             self._shift_factors(self.ps.n, float((self.spec.layers_i + self.spec.layers_ii) * self.d0),
-                                float(self.plane.width), float(self.spec.shifting))
+                                float(self.plane.width), float(self.spec.shifting), shift_coefficient)
         if self.version == 2:
             self._alpha_factors(self.ps.n, float(self.spec.layers_a * self.d0), float(self.spec.layers_b * self.d0),
-                                float(self.plane.width))
+                                float(self.plane.width), alpha_share)
 
     def start(self, t=0.0):
         """Create the cells of the rows that are wet at t (L = 0)."""
@@ -283,7 +286,7 @@ class VirtualWaveMaker:
         L[emit] -= self.d0
         L[wrap] += self.d0
         if np.any(np.abs(L[keep]) >= self.d0):
-            from ..schemes.isph import StepFailure
+            from ..errors import StepFailure
             raise StepFailure("virtual wave maker: a row travelled more than d0 in one step (Level-0 velocity "
                                "times dt > d0); reduce dt")
         # a row that falls dry keeps its unreleased travel and resumes it when it is wet again: resetting it
@@ -323,7 +326,7 @@ class VirtualWaveMaker:
         cnt = self.counter.to_numpy()
         k = int(cnt[0])
         if n0 + k > self.ps.capacity:
-            from ..schemes.isph import StepFailure
+            from ..errors import StepFailure
             raise StepFailure(f"virtual wave maker: particle capacity {self.ps.capacity} exceeded")
         self.ps.n = n0 + k
         self.ps.next_pid += k
@@ -408,21 +411,19 @@ class VirtualWaveMaker:
                     self.ps.d[n + k] = 0.0
 
     @ti.kernel
-    def _set_cells(self, n: ti.i32, g: ti.types.vector(3, ti.f64)):
+    def _set_cells(self, n: ti.i32):
         cb = ti.static(self.cell_base)
         for i in range(n):
             if self.ps.kind[i] == VWM and cb <= self.ps.cell[i] < cb + 3 * ti.static(self.R):
                 r = (self.ps.cell[i] - cb) // 3
                 self.ps.v[i] = self.U[r]
                 self.ps.a[i] = self.A[r]
-                self.scheme.fw[i] = g - self.A[r]
-                self.scheme.wet[i] = 1
 
     @ti.kernel
-    def _alpha_factors(self, n: ti.i32, la: ti.f64, lb: ti.f64, width: ti.f64):
+    def _alpha_factors(self, n: ti.i32, la: ti.f64, lb: ti.f64, width: ti.f64, share: ti.template()):
         for i in range(n):
             w = 1.0
-            if self.ps.kind[i] == FLUID and self.scheme.alpha_w[i] > 0.0:
+            if self.ps.kind[i] == FLUID and share[i] > 0.0:
                 rel = self.ps.x[i] - self.o
                 xi = rel.dot(self.nf)
                 s = rel.dot(self.es)
@@ -431,17 +432,17 @@ class VirtualWaveMaker:
                         w = 0.0                                   # layer A (4.4)
                     elif xi < la + lb:
                         w = (xi - la) / lb                        # layer B (4.5)
-            self.scheme.alpha_w[i] *= w           # several wave makers: the product (reset each step)
+            share[i] *= w                          # several wave makers: the product (reset each step)
 
     @ti.kernel
-    def _shift_factors(self, n: ti.i32, depth: ti.f64, width: ti.f64, a: ti.f64):
+    def _shift_factors(self, n: ti.i32, depth: ti.f64, width: ti.f64, a: ti.f64, coefficient: ti.template()):
         for i in range(n):
             if self.ps.kind[i] == FLUID:
                 rel = self.ps.x[i] - self.o
                 xi = rel.dot(self.nf)
                 s = rel.dot(self.es)
                 if 0.0 <= s < width and 0.0 <= xi < depth:
-                    self.scheme.shift_w[i] = ti.max(self.scheme.shift_w[i], a)
+                    coefficient[i] = ti.max(coefficient[i], a)
 
     # ----------------------------------------------------------------- version 1: Level-0 pressure
     def _interior_fluid_ahead(self, depth):

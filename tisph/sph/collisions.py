@@ -1,0 +1,45 @@
+"""Pair collisions of fluid particles (MPS style).
+
+Two fluid particles closer than ``collision_distance`` d0 that approach each other lose their relative normal
+speed (restitution 0): each takes half of it, which conserves momentum and only removes kinetic energy. On a
+lattice (nearest neighbour d0) it never acts. It resists *pairing* (two particles closing to 0.3-0.6 d0 with
+one pressure between them, which the difference gradient cannot separate).
+"""
+import taichi as ti
+
+from ..kinds import FLUID
+
+
+@ti.data_oriented
+class PairCollisions:
+    def __init__(self, ps, grid, prm, dt_f, scratch):
+        """``scratch``: a vector field of the particle capacity the kernel may overwrite (the predictor's v*,
+        no longer needed after the correction)."""
+        self.ps, self.grid, self.dt_f, self.vc = ps, grid, dt_f, scratch
+        self.h = prm.h
+        self.r = float(prm.collision_distance) * prm.d0
+        self.on = self.r > 0.0
+
+    @ti.kernel
+    def apply(self, n: ti.i32):
+        h = self.h
+        dt = self.dt_f[None]
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                dvc = ti.Vector([0.0, 0.0, 0.0])
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    if self.ps.kind[j] == FLUID:
+                        xij = self.ps.x[i] - self.ps.x[j]
+                        r = xij.norm()
+                        if r < self.r and r > 1e-12 * h:
+                            nn = xij / r
+                            un = (self.ps.v[i] - self.ps.v[j]).dot(nn)
+                            if un < 0.0:
+                                dvc -= 0.5 * un * nn
+                self.vc[i] = self.ps.v[i] + dvc
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                vc = self.vc[i]
+                self.ps.a[i] += (vc - self.ps.v[i]) / dt
+                self.ps.v[i] = vc

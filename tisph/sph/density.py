@@ -1,0 +1,104 @@
+"""Numerical density and the neighbour-count free surface (thesis 2.46, 3.1.1), with the free-surface value.
+
+<rho>_i = sum_j m_j W_ij over all kinds (2.46). A fluid particle with fewer than ``n_fs`` neighbours (self
+included; fluid, cells and wet wall particles) is a Dirichlet row of the PPE. Dry wall particles (above the
+water line) do not count: counting them, as a literal reading of 3.1.1 does, makes the top fluid particles
+next to a wall interior rows, and the level-0 closure then extrapolates hydrostatic pressure into the dry
+wall (twice the correct pressure in the corner particles, 0.5 % error in the whole column at d0 = 0.02).
+A particle with no fluid neighbour (a droplet against a wall) has an empty PPE row: Dirichlet as well.
+
+Free-surface value: p = 0 at surface-particle *centres* puts the free surface d0/2 too low and costs
+rho0 g d0/2 everywhere below. The Dirichlet value is the one the momentum equation gives a distance delta =
+``surface_offset`` d0 inside the surface: p_s = rho0 delta max(0, -(g - a_i).n_i), n_i the outward unit
+normal from the kernel colour gradient over fluid and wet wall neighbours (dry walls left out, so that a
+corner particle sees the same half-space of air as one in the middle), a_i the particle's last acceleration
+(zero in hydrostatics, about g in free fall, so splashes get p_s ~ 0), capped at 4 rho0 |g| delta and 0
+where the normal is undefined.
+"""
+import numpy as np
+import taichi as ti
+
+from .. import backend
+from ..kernels import cubic_dwdr, cubic_w
+from ..kinds import FLUID, WALL
+
+
+@ti.data_oriented
+class DensityAndSurface:
+    def __init__(self, ps, grid, prm, walls, shifting):
+        self.ps, self.grid, self.walls, self.shifting = ps, grid, walls, shifting
+        self.h = prm.h
+        self.rho0 = prm.rho0
+        self.g = ti.Vector(list(prm.gravity), dt=backend.float_type())
+        self.gnorm = float(prm.g)
+        self.n_fs = prm.n_fs_value()
+        self.delta = prm.surface_offset * prm.d0
+
+    @ti.kernel
+    def update(self, n: ti.i32):
+        h = self.h
+        for i in range(n):
+            if self.ps.kind[i] != FLUID:
+                self.ps.surface[i] = 0
+                continue
+            rho = self.ps.m[i] * cubic_w(0.0, h)
+            c = ti.Vector([0.0, 0.0, 0.0])
+            count = 1
+            nfl = 0
+            for k in range(self.ps.nbr_count[i]):
+                j = self.grid.nbr[i, k]
+                xij = self.ps.x[i] - self.ps.x[j]
+                r = xij.norm()
+                rho += self.ps.m[j] * cubic_w(r, h)
+                if self.ps.kind[j] == FLUID:
+                    nfl += 1
+                if self.ps.kind[j] != WALL or self.walls.wet[j] == 1:
+                    count += 1
+                    if r > 1e-12 * h:
+                        c += self.ps.m[j] / self.rho0 * cubic_dwdr(r, h) * xij / r
+            self.ps.rho[i] = rho
+            if self.ps.kind[i] == FLUID:
+                surf = 0
+                if count < self.n_fs or nfl == 0:
+                    surf = 1
+                self.ps.surface[i] = surf
+                if ti.static(self.shifting.on):
+                    # grad C over fluid, cell and wetted wall neighbours; none on the free surface (the
+                    # layer-I known rows of version 1 are flagged later and keep theirs)
+                    self.shifting.gradc[i] = c * (1 - surf)
+                if surf == 1:
+                    ps_val = 0.0
+                    cn = c.norm()
+                    if ti.static(self.delta > 0) and cn * h > 0.05:
+                        nout = -c / cn
+                        fn = -(self.g - self.ps.a[i]).dot(nout)
+                        ps_val = self.rho0 * self.delta * ti.min(ti.max(fn, 0.0), 4.0 * self.gnorm)
+                    self.ps.p[i] = ps_val
+            else:
+                self.ps.surface[i] = 0
+
+
+def surface_height(z, phi, threshold=0.5, layer="top", bed_gap=0.0):
+    """Height where phi falls through ``threshold`` (water below, air above); z[0] when dry.
+
+    ``layer = "top"``: the highest such crossing (the surface seen from above); ``"bed"``: the first one
+    above the water standing on the bed, so that water separated from it by air (a sheet running along a
+    lid) is not read as the level. The water stands on the bed when its lowest wet sample is within
+    ``bed_gap`` of z[0] (phi is below 1 next to the bed, where the kernel reaches into the wall); otherwise
+    the bed is dry and the result is z[0]."""
+    wet = phi >= threshold
+    if not wet.any():
+        return float(z[0])
+    if layer == "bed":
+        k0 = int(np.nonzero(wet)[0][0])
+        if z[k0] - z[0] > bed_gap + 1e-12:
+            return float(z[0])
+        dry = np.nonzero(~wet[k0:])[0]
+        k = k0 + int(dry[0]) - 1 if len(dry) else len(z) - 1
+    else:
+        k = int(np.nonzero(wet)[0][-1])
+    if k == len(z) - 1:
+        return float(z[-1])
+    f0, f1 = phi[k], phi[k + 1]
+    s = (f0 - threshold) / (f0 - f1) if f0 != f1 else 0.0
+    return float(z[k] + s * (z[k + 1] - z[k]))

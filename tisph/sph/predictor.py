@@ -1,0 +1,92 @@
+"""The predictor (thesis 2.26) and the divergence of the predicted velocity (2.34).
+
+v*_i = v^n_i + dt (nu_e lap(v)_i + g) with Morris' Laplacian (2.35) over fluid and wall neighbours, nu_e =
+nu + nu_T (2.43) with the Smagorinsky eddy viscosity when LES is on (a wall particle takes the eddy viscosity
+of the fluid particle it faces), plus the wall shear of the wall model where it is on.
+
+div(v*)_i = sum_j m_j (v*_j - v*_i).grad W_ij / (rho0 lambda) over fluid and wave-maker cell neighbours
+(2.34); the walls enter the PPE through the Neumann term only, unless the adjoint wall pair is on
+(``wall_divergence = "body"`` at SGFGP level 0), where each wall neighbour moves with its body, v*_wall =
+v_wall + dt (g - a_wall): the adjoint of the pair-closure gradient of :mod:`tisph.sph.corrector`.
+"""
+import taichi as ti
+
+from .. import backend
+from ..kernels import cubic_dwdr, lattice_gradient_moment
+from ..kinds import FLUID, VWM, WALL
+
+
+@ti.data_oriented
+class Predictor:
+    def __init__(self, ps, grid, prm, dt_f, bodies, les=None, friction=None):
+        f = backend.float_type()
+        cap = ps.capacity
+        self.ps, self.grid, self.dt_f, self.bodies, self.les, self.friction = ps, grid, dt_f, bodies, les, friction
+        self.h = prm.h
+        self.rho0 = prm.rho0
+        self.nu = float(prm.nu)
+        self.g = ti.Vector(list(prm.gravity), dt=f)
+        self.eta2 = 1.0e-4 * prm.h ** 2
+        self.lam = lattice_gradient_moment(prm.h_factor)
+        self.adjoint = prm.adjoint_walls()
+        self.has_les = les is not None
+        self.has_friction = friction is not None
+        self.vs = ti.Vector.field(3, dtype=f, shape=cap)      # v*
+        self.div = ti.field(dtype=f, shape=cap)                # div(v*)
+
+    @ti.kernel
+    def predict(self, n: ti.i32):
+        h = self.h
+        dt = self.dt_f[None]
+        nu = self.nu
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                lap = ti.Vector([0.0, 0.0, 0.0])
+                nu_i = nu
+                if ti.static(self.has_les):
+                    nu_i += self.les.nu_t[i]
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    xij = self.ps.x[i] - self.ps.x[j]
+                    r = xij.norm()
+                    # Morris (2.35) with rho_i = rho_j = rho0; nu_e = nu + nu_T (2.43)
+                    nu_ij = 2.0 * nu
+                    if ti.static(self.has_les):
+                        nu_ij = 2.0 * nu_i
+                        if self.ps.kind[j] == FLUID:
+                            nu_ij = 2.0 * nu + self.les.nu_t[i] + self.les.nu_t[j]
+                    F = r * cubic_dwdr(r, h) / (r * r + self.eta2)
+                    lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
+                    if ti.static(self.has_friction):
+                        if self.ps.kind[j] == WALL:
+                            lap += self.friction.acceleration(i, j, xij, r)
+                self.vs[i] = self.ps.v[i] + dt * (lap + self.g)       # (2.26)
+            elif self.ps.kind[i] == VWM:
+                # a cell's v* is its velocity at t^n plus the gravity predictor: v*_j = U^{n+1} + dt (g - a)
+                # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
+                # so a resting or uniformly moving fluid next to the cells has no spurious divergence
+                self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.ps.a[i])
+            else:
+                self.vs[i] = self.ps.v[i]
+        for i in range(n):
+            dv = 0.0
+            if self.ps.kind[i] == FLUID:
+                for k in range(self.ps.nbr_count[i]):
+                    j = self.grid.nbr[i, k]
+                    kj = self.ps.kind[j]
+                    use = kj == FLUID or kj == VWM
+                    pair = 0
+                    if ti.static(self.adjoint):
+                        if kj == WALL:
+                            pair = 1
+                    if use or pair == 1:
+                        xij = self.ps.x[i] - self.ps.x[j]
+                        r = xij.norm()
+                        gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
+                        dvj = self.vs[j] - self.vs[i]
+                        if pair == 1:
+                            # adjoint wall pair: the wall neighbour moves with the body
+                            vsw = self.bodies.velocity(j) + dt * (self.g - 0.5 * self.bodies.acceleration(j))
+                            dvj = vsw - self.vs[i]
+                        dv += self.ps.m[j] * dvj.dot(gradW)   # (2.34)
+            self.div[i] = dv / (self.rho0 * self.lam)
