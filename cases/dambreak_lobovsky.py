@@ -33,22 +33,30 @@ from dataclasses import dataclass
 import numpy as np
 
 from tisph import data
-from tisph.case import Case, CaseError, ISPHParams, Probe
+from tisph.case import Case, CaseError, ImpactParams, Probe
 from tisph.geometry import Box, Container
 from tisph.geometry.scene import append_body, band_thickness, solid_scene
 from tisph.motion import Body, Linear
 
 GATE_SPEED = {0.3: 3.46, 0.6: 4.53}          # thesis 3.3.2, median of the experiment
-EXP_IMPACT_T = 2.444                          # first t* with sensor-1 p* > 0.1 (issue; experiment)
+IMPACT_P = 0.1                                # the impact: the first t* with sensor-1 p* above this
 SENSOR_FILES = {"sensor1": "sensors_5", "sensor2": "sensors_4", "sensor2L": "sensors_3",
                 "sensor3": "sensors_2", "sensor4": "sensors_1"}     # file names are numbered in reverse
 GAUGE_FILES = {"H1": ["H1_2"], "H2": ["H2_3", "H2_4"], "H3": ["H3_3", "H3_4"], "H4": ["H4_4", "H4_5"]}
 
 
+def exp_impact_t(data_dir=None):
+    """The experiment's impact time: the first t* at which sensor 1 of the peak-event run reads p* > IMPACT_P
+    (t* = 2.44375)."""
+    f = SENSOR_FILES["sensor1"]
+    e = np.loadtxt(data.path("lobovsky2014", f"H300_single_run_pressure/Fig18_peak_event_5_{f}.dat", data_dir))
+    return float(e[np.argmax(e[:, 1] > IMPACT_P), 0])
+
+
 @dataclass
-class Params(ISPHParams):
+class Params(ImpactParams):
     d0: float = 0.01
-    dt: float = 0.0              # 0: 0.075 s/m x d0 (thesis: 0.1 s/m, 2e-4 s at d0 = 0.002); session 13
+    dt: float = 0.0              # 0: 0.075 s/m x d0 (thesis: 0.1 s/m, 2e-4 s at d0 = 0.002)
     courant_target: float = 0.3  # adaptive: the step shortens where |v|max dt / h would pass 0.3
     t_end: float = 0.0           # 0: t* = 7
     rho0: float = 997.0
@@ -56,19 +64,15 @@ class Params(ISPHParams):
     alpha: float = 0.005
     epsilon: float = 0.0
     les: bool = True
-    # session 13: the turbulent wall stress on the slip walls (README "Wall friction"): the flow into the corner
-    # after the impact keeps less head (README dam-break section, "Session 13")
+    # the turbulent wall stress on the slip walls: the flow into the corner after the impact keeps less head
     wall_friction: str = "werner_wengle"
-    clip_negative_pressure: bool = False  # session 9: clipping delayed the front (impact 0.14 t* late at d0 = 0.01)
-    # the adjoint wall pair and pair collisions (README "Stability checks", session 6): energy never rises
-    wall_divergence: str = "auto"
-    collision_distance: float = 0.8
+    clip_negative_pressure: bool = False  # clipping delays the front (impact 0.14 t* late at d0 = 0.01)
     lost_particles: str = "remove"        # spray that leaves the box is counted in n_lost, the run goes on
     probe_every: float = 0.0     # every step
     L: float = 1.61              # tank length (x)
     W: float = 0.15              # tank width (y)
     tank_height: float = 0.0     # m; 0: 0.6 m (the experiment's tank) or H + 0.3 m for deeper columns
-    # session 15: the tank is closed at tank_height, with a slot the gate is lifted through (README, "Session 15");
+    # the tank is closed at tank_height, with a slot the gate is lifted through;
     # false: the open tank, where the jet climbs over the walls (n_lost_over_rim)
     lid: bool = True
     # the gauges read the highest surface in their column ("top"); "bed": the top of the water standing on
@@ -136,7 +140,7 @@ class DamBreakLobovsky(Case):
         top_hi = p.tank() + (t if p.lid else 0.0)
         sc, self.band = solid_scene(tank, p.d0, p.h_factor, (0, y0, 0), (p.column, y1, p.H),
                                     (-t, y0 - t, -t), (p.L + t, y1 + t, top_hi),
-                                    wet_box=((0, y0, 0), (p.L, y1, p.tank())), thin=p.thin_walls)
+                                    wet_box=((0, y0, 0), (p.L, y1, p.tank())))
         # the neighbour grid reaches 2.5 m above the walls: the lifted gate, and spray at coarse d0 in the open tank
         sc.box_hi = np.array([p.L + t, y1 + t, p.tank() + 2.5])
         # the open tank: a jet may rise above its walls and fall back, it is lost only when it leaves the tank's
@@ -149,7 +153,7 @@ class DamBreakLobovsky(Case):
         lift = p.tank()
         motion = Linear(velocity=(0.0, 0.0, self.gate_speed), t_start=0.0, t_stop=lift / self.gate_speed)
         self.gate_band = append_body(sc, gate, Body("gate", motion), p.d0, p.h_factor,
-                                     (p.column, y0, 0.0), (p.column + tg, y1, top), thin=p.thin_walls)
+                                     (p.column, y0, 0.0), (p.column + tg, y1, top))
         self.gate_box = (p.column, p.column + tg, top)
         self.n_fluid_built = len(sc.fluid_x)
         return sc
@@ -210,9 +214,14 @@ class DamBreakLobovsky(Case):
             i = int(np.argmax(np.where(win, pst[k], -np.inf)))
             out[f"{k}_peak"] = float(pst[k][i])
             out[f"{k}_peak_t"] = float(ts[i])
-        hit = np.nonzero(pst["sensor1"] > 0.1)[0]
+        hit = np.nonzero(pst["sensor1"] > IMPACT_P)[0]
         out["impact_t"] = float(ts[hit[0]]) if len(hit) else None
-        out["impact_t_error"] = float(ts[hit[0]] - EXP_IMPACT_T) if len(hit) else None
+        try:
+            t_exp = exp_impact_t(p.data_dir or None)
+        except data.DataError as exc:
+            t_exp = None
+            out["reference_data"] = f"not compared: {exc}"
+        out["impact_t_error"] = float(ts[hit[0]] - t_exp) if len(hit) and t_exp is not None else None
         if abs(p.H - 0.3) > 1e-9:
             return out                               # the data are for H = 0.3 m only
         try:
