@@ -1,8 +1,12 @@
-"""Every relative link in README.md and docs/ names a file that is in the repository (the docs/sweeps tables
-were once linked but ignored by a .gitignore rule; a fresh clone had dead links)."""
+"""Every relative link in README.md and in the .md files under docs/ (every subfolder) names a file that is in
+the repository: a link to a file that a .gitignore rule keeps out of git is dead in a fresh clone."""
 import os
 import re
 import subprocess
+
+import pytest
+
+pytestmark = pytest.mark.unit
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
@@ -18,8 +22,9 @@ def _tracked():
 
 def test_relative_links_point_to_tracked_files():
     tracked = _tracked()
-    docs = ["README.md"] + [os.path.join("docs", f) for f in sorted(os.listdir(os.path.join(ROOT, "docs")))
-                            if f.endswith(".md")]
+    docs = ["README.md"] + sorted(os.path.relpath(os.path.join(d, f), ROOT)
+                                  for d, _, files in os.walk(os.path.join(ROOT, "docs"))
+                                  for f in files if f.endswith(".md"))
     dead = []
     for doc in docs:
         text = open(os.path.join(ROOT, doc), encoding="utf-8").read()
