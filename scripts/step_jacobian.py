@@ -8,7 +8,7 @@ state is the discrete rest state, then perturbs every fluid position and velocit
 of (state after - unperturbed state after) / eps form the Jacobian J of the step map (x, v) -> (x', v')
 (6 N_fluid unknowns; the last acceleration, used by the free-surface value, is held at its rest value).
 A mode with |eigenvalue| > 1 grows by that factor every step: this is what makes a resting tank with a
-small random velocity blow up (README, "Stability checks"). For each of the largest eigenvalues the
+small random velocity blow up (docs/stability.md). For each of the largest eigenvalues the
 script prints where the mode lives: the share of its amplitude in the layer next to the floor, the top
 layer (free surface) and the layers next to the side walls, and its peak particle.
 
