@@ -342,6 +342,9 @@ def render(case: str, head: str, records: list, docs: str) -> str:
                 f"Commit: {_commit(rec)}. Date: {rec.get('date') or 'not recorded'}. {_run_line(rec)}.", ""]
         if rec.get("sweep_command"):
             out += [f"Part of the sweep `{rec['sweep_command']}`.", ""]
+        if not rec["metrics"]:
+            out += ["No metrics (the run stopped before its first step, or failed before they were computed).", ""]
+            continue
         out += ["| metric | value | bound |", "|---|---|---|"]
         for k, v in rec["metrics"].items():
             marks = [b for b in bounds if b[0] == k and _applies(b[3], rec["params"])]
@@ -405,8 +408,9 @@ def save(docs: str, case: str, records: list):
 
 def add(docs: str, new: list, replace: bool):
     by_case = {}
-    for rec in new:
-        by_case.setdefault(rec["case"], []).append(rec)
+    for rec in new:                       # the same command at the same commit: the last one given wins
+        recs = by_case.setdefault(rec["case"], [])
+        recs[:] = [r for r in recs if r["key"] != rec["key"]] + [rec]
     pages = []
     for case, recs in by_case.items():
         old = [] if replace else load_records(docs, case)
