@@ -134,7 +134,7 @@ def test_levels_1_2_are_non_symmetric_and_consistent(tmp_path, level):
     sch = sim.scheme
     sch.prepare()
     sch.predictor.predict(sim.ps.n)
-    nrows, nnz = sch.ppe.assemble_coo()
+    nrows, nnz = sch.ppe.assemble()
     A = sp.coo_matrix((sch.ppe.data[:nnz], (sch.ppe.coo_i[:nnz], sch.ppe.indices[:nnz])), shape=(nrows, nrows)).tocsr()
     A.sum_duplicates()
     asym = abs(A - A.T).max() / abs(A).max()

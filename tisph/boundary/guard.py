@@ -26,16 +26,19 @@ class WallGuard:
         particle is behind ((x_j - x_i).n_j <= 0: the far side of a part thinner than the kernel, or a wall
         particle shallower than one the particle has already passed) does not hold it: it would stop the
         particle moving away from that thin part."""
-        dt = self.dt_f[None]
-        for k in range(self.ps.nbr_count[i]):
-            j = self.grid.nbr[i, k]
-            if self.ps.kind[j] == WALL:
-                nn = self.ps.nw[j]
-                vw = self.bodies.velocity(j) + 0.5 * dt * self.bodies.acceleration(j)
-                un = (vnew - vw).dot(nn)
-                if un > 0.0 and (self.ps.x[j] - self.ps.x[i]).dot(nn) > 0.0:
-                    gap = (self.ps.x[j] - self.ps.x[i]).dot(nn) - self.ps.d[j]
-                    lim = ti.max(gap - self.gap, 0.0) / dt
-                    if un > lim:
-                        vnew -= (un - lim) * nn
-        return vnew
+        acc = ti.Struct(v=vnew)
+        self.grid.for_each_neighbor(i, self._wall, acc)
+        return acc.v
+
+    @ti.func
+    def _wall(self, i, j, acc: ti.template()):
+        if self.ps.kind[j] == WALL:
+            dt = self.dt_f[None]
+            nn = self.ps.nw[j]
+            vw = self.bodies.velocity(j) + 0.5 * dt * self.bodies.acceleration(j)
+            un = (acc.v - vw).dot(nn)
+            if un > 0.0 and (self.ps.x[j] - self.ps.x[i]).dot(nn) > 0.0:
+                gap = (self.ps.x[j] - self.ps.x[i]).dot(nn) - self.ps.d[j]
+                lim = ti.max(gap - self.gap, 0.0) / dt
+                if un > lim:
+                    acc.v -= (un - lim) * nn

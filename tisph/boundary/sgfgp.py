@@ -68,28 +68,45 @@ class SGFGPWalls:
                 f += (self.follow * un / self.dt_f[None]) * nn
         return f
 
+    @ti.func
+    def _marker_velocity(self, j, k, acc: ti.template()):
+        """Neighbour k's kernel weight at wall j's marker: fluid (with its velocity) or solid."""
+        r = (acc.XJ - self.ps.x[k]).norm()
+        w = self.ps.m[k] / self.rho0 * cubic_w(r, self.h)
+        if self.ps.kind[k] == FLUID:
+            acc.sw += w
+            acc.sv += w * self.ps.v[k]
+        else:
+            acc.ss += w
+
+    @ti.func
+    def _marker_pressure(self, j, k, acc: ti.template()):
+        """Fluid neighbour k's pressure carried to wall j with the Neumann gradient, weighted at the marker."""
+        if self.ps.kind[k] == FLUID:
+            w = cubic_w((acc.XJ - self.ps.x[k]).norm(), self.h)
+            acc.sw += w
+            acc.sp += w * (self.ps.p[k] + self.rho0 * self.neumann(k, j).dot(self.ps.x[j] - self.ps.x[k]))
+
+    @ti.func
+    def _near_pressure(self, k, xjk, r, acc: ti.template()):
+        """The same around the wall particle itself (no fluid at the marker)."""
+        if self.ps.kind[k] == FLUID:
+            if r < 2.0 * self.h:
+                w = cubic_w(r, self.h)
+                acc.sw += w
+                acc.sp += w * (self.ps.p[k] + self.rho0 * self.neumann(k, acc.j).dot(xjk))
+
     @ti.kernel
     def wall_velocity(self, n: ti.i32):
-        h = self.h
         for j in range(n):
             if self.ps.kind[j] == WALL and self.grid.active[j] == 0:
                 self.wet[j] = 0
                 self.ps.v[j] = self.bodies.velocity(j)
                 self.fw[j] = self.g - self.bodies.acceleration(j)
             elif self.ps.kind[j] == WALL:
-                XJ = self.marker(j)
-                sw = 0.0
-                ss = 0.0
-                sv = ti.Vector([0.0, 0.0, 0.0])
-                for q in range(self.ps.nbr_count[j]):          # marker list (all kinds within 2h)
-                    k = self.grid.nbr[j, q]
-                    r = (XJ - self.ps.x[k]).norm()
-                    w = self.ps.m[k] / self.rho0 * cubic_w(r, h)
-                    if self.ps.kind[k] == FLUID:
-                        sw += w
-                        sv += w * self.ps.v[k]
-                    else:
-                        ss += w
+                acc = ti.Struct(XJ=self.marker(j), sw=0.0, ss=0.0, sv=ti.Vector([0.0, 0.0, 0.0]))
+                self.grid.for_each_neighbor(j, self._marker_velocity, acc)   # marker list (all kinds within 2h)
+                sw, ss, sv = acc.sw, acc.ss, acc.sv
                 # wet: the marker's support is filled by fluid and solid, not by air
                 self.wet[j] = 1 if (sw + ss >= 0.75 and sw > 0.0) else 0
                 if ti.static(self.friction):
@@ -113,38 +130,19 @@ class SGFGPWalls:
 
     @ti.kernel
     def wall_pressure(self, n: ti.i32):
-        h = self.h
         for j in range(n):
             is_wall = self.is_closure(self.ps.kind[j])
             if is_wall and self.grid.active[j] == 0:
                 self.ps.p[j] = 0.0
             elif is_wall:
-                XJ = self.marker(j)
-                sw = 0.0
-                sp = 0.0
-                for q in range(self.ps.nbr_count[j]):          # marker list
-                    k = self.grid.nbr[j, q]
-                    if self.ps.kind[k] == FLUID:
-                        w = cubic_w((XJ - self.ps.x[k]).norm(), h)
-                        sw += w
-                        # each fluid pressure carried to x_j with the Neumann gradient (3.13)
-                        sp += w * (self.ps.p[k] + self.rho0 * self.neumann(k, j).dot(self.ps.x[j] - self.ps.x[k]))
-                if sw == 0.0:
+                # each fluid pressure carried to x_j with the Neumann gradient (3.13), weighted at the marker
+                acc = ti.Struct(XJ=self.marker(j), j=j, sw=0.0, sp=0.0)
+                self.grid.for_each_neighbor(j, self._marker_pressure, acc)
+                if acc.sw == 0.0:
                     # no fluid at the marker (a crevice narrower than the lattice): carry the fluid
                     # pressures around the wall particle itself, still consistent with (3.12)
-                    xj = self.ps.x[j]
-                    c = self.grid.cell_of(xj)
-                    for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                        for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                            rng = self.grid.column_range(c, dx, dy)
-                            for k in range(rng[0], rng[1]):
-                                if self.ps.kind[k] == FLUID:
-                                    r = (xj - self.ps.x[k]).norm()
-                                    if r < 2.0 * h:
-                                        w = cubic_w(r, h)
-                                        sw += w
-                                        sp += w * (self.ps.p[k] + self.rho0 * self.neumann(k, j).dot(xj - self.ps.x[k]))
+                    self.grid.for_each_point_neighbor(self.ps.x[j], self._near_pressure, acc)
                 pj = 0.0
-                if sw > 0:
-                    pj = sp / sw
+                if acc.sw > 0:
+                    pj = acc.sp / acc.sw
                 self.ps.p[j] = pj

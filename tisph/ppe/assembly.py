@@ -74,72 +74,6 @@ class PPEAssembly:
         return -(self.rho0 / dt * self.predictor.div[i]
                  + self.alpha * self.alpha_share[i] * (self.rho0 - self.ps.rho[i]) / (dt * dt))
 
-    @ti.kernel
-    def count_nnz(self, n: ti.i32, indptr: ti.types.ndarray(dtype=ti.i32, ndim=1)):
-        for i in range(n):
-            if self.ps.kind[i] == FLUID:
-                nnz = 1
-                if self.ps.surface[i] == 0:
-                    for k in range(self.ps.nbr_count[i]):
-                        j = self.grid.nbr[i, k]
-                        if self.ps.kind[j] == FLUID and self.ps.surface[j] == 0:
-                            nnz += 1
-                indptr[self.ps.row[i] + 1] = nnz
-
-    @ti.kernel
-    def fill(self, n: ti.i32, eps: ti.f64,
-             indptr: ti.types.ndarray(dtype=ti.i32, ndim=1),
-             indices: ti.types.ndarray(dtype=ti.i32, ndim=1),
-             data: ti.types.ndarray(dtype=ti.f64, ndim=1),
-             b: ti.types.ndarray(dtype=ti.f64, ndim=1),
-             x0: ti.types.ndarray(dtype=ti.f64, ndim=1)):
-        h = self.h
-        dt = self.dt_f[None]
-        for i in range(n):
-            if self.ps.kind[i] == FLUID:
-                r_i = self.ps.row[i]
-                pos = indptr[r_i]
-                if self.ps.surface[i] == 1:
-                    indices[pos] = r_i
-                    data[pos] = 1.0
-                    b[r_i] = self.ps.p[i]
-                else:
-                    diag = 0.0
-                    rhs = self.ppe_source(i)                  # rows are multiplied by -1
-                    pos_diag = -1
-                    for k in range(self.ps.nbr_count[i]):
-                        j = self.grid.nbr[i, k]
-                        kj = self.ps.kind[j]
-                        xij = self.ps.x[i] - self.ps.x[j]
-                        B = self.laplacian_coeff(i, j)
-                        if kj == FLUID:
-                            diag += B
-                            if self.ps.surface[j] == 1:
-                                rhs += B * self.ps.p[j]              # Dirichlet neighbour
-                            else:
-                                if pos_diag < 0 and j > i:
-                                    pos_diag = pos
-                                    indices[pos] = r_i
-                                    pos += 1
-                                indices[pos] = self.ps.row[j]
-                                data[pos] = -B
-                                pos += 1
-                        elif self.walls.is_closure(kj):
-                            # SGFGP level 0 with the marker offset: p_j = p_i + rho0 f.(x_j - x_i) (3.12)-(3.17)
-                            fJ = self.walls.neumann(i, j)
-                            rhs += B * self.rho0 * fJ.dot(-xij)
-                            diag += eps * B
-                        elif kj == VWM:
-                            # version 1: the cell particle carries the Level-0 pressure (a known neighbour)
-                            diag += B
-                            rhs += B * self.ps.p[j]
-                    if pos_diag < 0:
-                        pos_diag = pos
-                        indices[pos] = r_i
-                    data[pos_diag] = diag
-                    b[r_i] = rhs
-                x0[r_i] = self.ps.p[i]
-
     @ti.func
     def marker_weight(self, i, j, k, XJ):
         """Weight of fluid particle k in p_J for the pair (i, j): level 2 Shepard kernel weight at the
@@ -152,119 +86,147 @@ class PPEAssembly:
                 w = 1.0
         return w
 
-    @ti.kernel
-    def count_coo(self, n: ti.i32, cnt: ti.types.ndarray(dtype=ti.i32, ndim=1)):
-        for i in range(n):
-            if self.ps.kind[i] == FLUID:
-                c = 1
-                if self.ps.surface[i] == 0:
-                    for q in range(self.ps.nbr_count[i]):
-                        j = self.grid.nbr[i, q]
-                        if self.ps.kind[j] == FLUID and self.ps.surface[j] == 0:
-                            c += 1
-                        elif self.ps.kind[j] == WALL:
-                            c += 1 + self.ps.nbr_count[j]
-                cnt[self.ps.row[i] + 1] = c
+    # ------------------------------------------------------------------ row sizes
+    @ti.func
+    def _count_term(self, i, j, acc: ti.template()):
+        kj = self.ps.kind[j]
+        if kj == FLUID and self.ps.surface[j] == 0:
+            acc.nnz += 1
+        if ti.static(self.level > 0):
+            if kj == WALL:
+                acc.nnz += 1 + self.ps.nbr_count[j]        # the diagonal and the marker's fluid neighbours
 
     @ti.kernel
-    def fill_coo(self, n: ti.i32, eps: ti.f64,
-                 off: ti.types.ndarray(dtype=ti.i32, ndim=1),
-                 I: ti.types.ndarray(dtype=ti.i32, ndim=1),
-                 J: ti.types.ndarray(dtype=ti.i32, ndim=1),
-                 V: ti.types.ndarray(dtype=ti.f64, ndim=1),
-                 b: ti.types.ndarray(dtype=ti.f64, ndim=1),
-                 x0: ti.types.ndarray(dtype=ti.f64, ndim=1)):
-        h = self.h
-        dt = self.dt_f[None]
+    def _count(self, n: ti.i32, indptr: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                acc = ti.Struct(nnz=1)
+                if self.ps.surface[i] == 0:
+                    self.grid.for_each_neighbor(i, self._count_term, acc)
+                indptr[self.ps.row[i] + 1] = acc.nnz
+
+    # ------------------------------------------------------------------ entries
+    @ti.func
+    def _entry(self, io: ti.template(), col, val):
+        """Append (row, col, val) at the row's next position; io = (row state, I, J, V)."""
+        J = ti.static(io[2])
+        V = ti.static(io[3])
+        if ti.static(self.level > 0):
+            I = ti.static(io[1])
+            I[io[0].pos] = io[0].r
+        J[io[0].pos] = col
+        V[io[0].pos] = val
+        io[0].pos += 1
+
+    @ti.func
+    def _closure(self, i, j, xij, B, io: ti.template()):
+        """Level-0 closure p_j = p_i + rho0 f.(x_j - x_i) (3.12)-(3.17): a known term and the eps leak."""
+        io[0].rhs += B * self.rho0 * self.walls.neumann(i, j).dot(-xij)
+        io[0].diag += self.epsilon * B
+
+    @ti.func
+    def _marker_sum(self, j, k, acc: ti.template()):
+        if self.ps.kind[k] == FLUID:
+            acc.sw += self.marker_weight(acc.i, j, k, acc.XJ)
+
+    @ti.func
+    def _marker_term(self, j, k, io: ti.template()):
+        """Fluid particle k's share of wall j's pressure in row i (levels 1, 2); io[4] holds i, X_J, the
+        weight sum and B_ij."""
+        if self.ps.kind[k] == FLUID:
+            w = self.marker_weight(io[4].i, j, k, io[4].XJ) / io[4].sw
+            if w > 0.0:
+                io[0].rhs += io[4].B * w * self.rho0 * self.walls.neumann(k, j).dot(self.ps.x[j] - self.ps.x[k])
+                if self.ps.surface[k] == 1:
+                    io[0].rhs += io[4].B * w * self.ps.p[k]
+                else:
+                    self._entry(io, self.ps.row[k], -io[4].B * w)
+
+    @ti.func
+    def _fill_term(self, i, j, io: ti.template()):
+        """Neighbour j's terms in row i: a fluid coupling, a Dirichlet neighbour, or a wall / cell closure."""
+        kj = self.ps.kind[j]
+        xij = self.ps.x[i] - self.ps.x[j]
+        B = self.laplacian_coeff(i, j)
+        if kj == FLUID:
+            io[0].diag += B
+            if self.ps.surface[j] == 1:
+                io[0].rhs += B * self.ps.p[j]              # Dirichlet neighbour
+            else:
+                if ti.static(self.level == 0):
+                    if io[0].pos_diag < 0 and j > i:       # CSR: the diagonal in particle order
+                        io[0].pos_diag = io[0].pos
+                        self._entry(io, io[0].r, 0.0)
+                self._entry(io, self.ps.row[j], -B)
+        elif kj == WALL:
+            if ti.static(self.level == 0):
+                self._closure(i, j, xij, B, io)
+            else:
+                if B > 0.0:
+                    # p_j = sum_k w_k (p_k + rho0 f.(x_j - x_k)) / sum_k w_k   (3.13)-(3.14)
+                    m = ti.Struct(i=i, XJ=self.walls.marker(j), sw=0.0, B=B)
+                    self.grid.for_each_neighbor(j, self._marker_sum, m)
+                    io[0].diag += B + self.epsilon * B
+                    if m.sw > 0.0:
+                        self.grid.for_each_neighbor(j, self._marker_term, (io[0], io[1], io[2], io[3], m))
+                    else:
+                        # no fluid at the marker: level-0 closure for this pair
+                        io[0].diag -= B
+                        io[0].rhs += B * self.rho0 * self.walls.neumann(i, j).dot(-xij)
+        elif kj == VWM:
+            if ti.static(self.cell_pressure):
+                io[0].diag += B                            # version 1: a known neighbour, the Level-0 pressure
+                io[0].rhs += B * self.ps.p[j]
+            else:
+                self._closure(i, j, xij, B, io)
+
+    @ti.kernel
+    def _fill(self, n: ti.i32,
+              off: ti.types.ndarray(dtype=ti.i32, ndim=1),
+              I: ti.types.ndarray(dtype=ti.i32, ndim=1),
+              J: ti.types.ndarray(dtype=ti.i32, ndim=1),
+              V: ti.types.ndarray(dtype=ti.f64, ndim=1),
+              b: ti.types.ndarray(dtype=ti.f64, ndim=1),
+              x0: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         for i in range(n):
             if self.ps.kind[i] == FLUID:
                 r_i = self.ps.row[i]
-                pos = off[r_i]
-                end = off[r_i + 1]
+                row = ti.Struct(r=r_i, pos=off[r_i], pos_diag=-1, diag=0.0, rhs=0.0)
                 if self.ps.surface[i] == 1:
-                    I[pos] = r_i
-                    J[pos] = r_i
-                    V[pos] = 1.0
-                    pos += 1
+                    self._entry((row, I, J, V), r_i, 1.0)
                     b[r_i] = self.ps.p[i]
                 else:
-                    diag = 0.0
-                    rhs = self.ppe_source(i)
-                    for q in range(self.ps.nbr_count[i]):
-                        j = self.grid.nbr[i, q]
-                        kj = self.ps.kind[j]
-                        xij = self.ps.x[i] - self.ps.x[j]
-                        B = self.laplacian_coeff(i, j)
-                        if kj == FLUID:
-                            diag += B
-                            if self.ps.surface[j] == 1:
-                                rhs += B * self.ps.p[j]
-                            else:
-                                I[pos] = r_i
-                                J[pos] = self.ps.row[j]
-                                V[pos] = -B
-                                pos += 1
-                        elif kj == VWM:
-                            # wave-maker cells: level-0 closure (version 2) or Level-0 pressure (version 1)
-                            if ti.static(self.cell_pressure):
-                                diag += B
-                                rhs += B * self.ps.p[j]
-                            else:
-                                rhs += B * self.rho0 * self.walls.neumann(i, j).dot(-xij)
-                                diag += eps * B
-                        elif kj == WALL and B > 0.0:
-                            # p_j = sum_k w_k (p_k + rho0 f.(x_j - x_k)) / sum_k w_k   (3.13)-(3.14)
-                            XJ = self.walls.marker(j)
-                            sw = 0.0
-                            for qq in range(self.ps.nbr_count[j]):
-                                k = self.grid.nbr[j, qq]
-                                if self.ps.kind[k] == FLUID:
-                                    sw += self.marker_weight(i, j, k, XJ)
-                            diag += B + eps * B
-                            if sw > 0.0:
-                                for qq in range(self.ps.nbr_count[j]):
-                                    k = self.grid.nbr[j, qq]
-                                    if self.ps.kind[k] == FLUID:
-                                        w = self.marker_weight(i, j, k, XJ) / sw
-                                        if w > 0.0:
-                                            rhs += B * w * self.rho0 * self.walls.neumann(k, j).dot(self.ps.x[j] - self.ps.x[k])
-                                            if self.ps.surface[k] == 1:
-                                                rhs += B * w * self.ps.p[k]
-                                            else:
-                                                I[pos] = r_i
-                                                J[pos] = self.ps.row[k]
-                                                V[pos] = -B * w
-                                                pos += 1
-                            else:
-                                # no fluid at the marker: level-0 closure for this pair
-                                diag -= B
-                                rhs += B * self.rho0 * self.walls.neumann(i, j).dot(-xij)
-                    I[pos] = r_i
-                    J[pos] = r_i
-                    V[pos] = diag
-                    pos += 1
-                    b[r_i] = rhs
-                while pos < end:            # unused reserved slots: explicit zeros on the diagonal
-                    I[pos] = r_i
-                    J[pos] = r_i
-                    V[pos] = 0.0
-                    pos += 1
+                    row.rhs = self.ppe_source(i)                  # rows are multiplied by -1
+                    self.grid.for_each_neighbor(i, self._fill_term, (row, I, J, V))
+                    if ti.static(self.level == 0):
+                        if row.pos_diag < 0:
+                            row.pos_diag = row.pos
+                            J[row.pos] = r_i
+                        V[row.pos_diag] = row.diag
+                    else:
+                        self._entry((row, I, J, V), r_i, row.diag)
+                    b[r_i] = row.rhs
+                if ti.static(self.level > 0):
+                    while row.pos < off[r_i + 1]:    # unused reserved slots: explicit zeros on the diagonal
+                        self._entry((row, I, J, V), r_i, 0.0)
                 x0[r_i] = self.ps.p[i]
 
-    def assemble_coo(self):
+    def assemble(self):
+        """Build the (sign-flipped) PPE: CSR at level 0, COO with summed duplicates at levels 1 and 2 (the
+        rows' offsets in ``indptr``, the row of each entry in ``coo_i``); returns (n_rows, nnz)."""
         n = self.ps.n
         nrows = self.number_rows(n)
         if nrows + 1 > len(self.indptr):
             self._alloc(int(nrows * 1.3) + 1, len(self.indices))
         self.indptr[: nrows + 1] = 0
-        self.count_coo(n, self.indptr)
+        self._count(n, self.indptr)
         np.cumsum(self.indptr[: nrows + 1], out=self.indptr[: nrows + 1])
         nnz = int(self.indptr[nrows])
-        if nnz > len(self.indices) or len(self.coo_i) < nnz:
+        if nnz > len(self.indices):
             keep = self.indptr[: nrows + 1].copy()
-            self._alloc(len(self.b), max(len(self.indices), int(nnz * 1.3) + 1))
+            self._alloc(len(self.b), int(nnz * 1.3) + 1)
             self.indptr[: nrows + 1] = keep
-        self.fill_coo(n, self.epsilon, self.indptr, self.coo_i, self.indices, self.data, self.b, self.x0)
+        self._fill(n, self.indptr, self.coo_i, self.indices, self.data, self.b, self.x0)
         return nrows, nnz
 
     @ti.kernel
@@ -275,23 +237,6 @@ class PPEAssembly:
                 if ti.static(self.clip_negative):
                     pi = ti.max(pi, 0.0)
                 self.ps.p[i] = pi
-
-    def assemble(self):
-        """Build the CSR arrays of the (sign-flipped) PPE; returns (n_rows, nnz)."""
-        n = self.ps.n
-        nrows = self.number_rows(n)
-        if nrows + 1 > len(self.indptr):
-            self._alloc(int(nrows * 1.3) + 1, len(self.indices))
-        self.indptr[: nrows + 1] = 0
-        self.count_nnz(n, self.indptr)
-        np.cumsum(self.indptr[: nrows + 1], out=self.indptr[: nrows + 1])
-        nnz = int(self.indptr[nrows])
-        if nnz > len(self.indices):
-            keep = self.indptr[: nrows + 1].copy()
-            self._alloc(len(self.b), int(nnz * 1.3) + 1)
-            self.indptr[: nrows + 1] = keep
-        self.fill(n, self.epsilon, self.indptr, self.indices, self.data, self.b, self.x0)
-        return nrows, nnz
 
     def csr(self, nrows=None):
         """Views (indptr, indices, data, b, x0) of the last assembled system."""

@@ -150,7 +150,7 @@ class ISPHScheme:
 
     def _solve_pressure(self, n):
         with self._phase("assemble"):
-            nrows, nnz = self.ppe.assemble() if self.cfg.sgfgp_level == 0 else self.ppe.assemble_coo()
+            nrows, nnz = self.ppe.assemble()
         with self._phase("solve"):
             p = self.ppe
             if self.cfg.sgfgp_level == 0:

@@ -114,61 +114,55 @@ class ProbeSet:
             else:
                 self.columns.append(pr.name)
 
+    @ti.func
+    def _near(self, k, xqk, r, acc: ti.template()):
+        """Particle k's kernel weight at the point: pressure (fluid and wall particles with fluid in reach),
+        velocity and fluid fraction (fluid only)."""
+        kk = self.ps.kind[k]
+        if kk == FLUID or ((kk == WALL or kk == VWM) and self.grid.active[k] == 1):
+            if r < 2.0 * self.h:
+                w = cubic_w(r, self.h)
+                acc.sw += w
+                acc.sp += w * self.ps.p[k]
+                if kk == FLUID:
+                    acc.swf += w
+                    acc.sv += w * self.ps.v[k]
+                    acc.phi += self.ps.m[k] / self.rho0 * w
+
+    @ti.func
+    def _nearest_wall(self, k, xqk, r, acc: ti.template()):
+        if self.ps.kind[k] == WALL and self.grid.active[k] == 1:
+            r2 = xqk.norm_sqr()
+            if r2 < acc.best:
+                acc.best = r2
+                acc.jn = k
+
+    @ti.func
+    def _on_wall(self, k, xqk, r, acc: ti.template()):
+        if self.ps.kind[k] == FLUID:
+            if r < 2.0 * self.h:
+                fJ = self.walls.neumann(k, acc.jn)
+                acc.s2 += cubic_w(r, self.h) * (self.ps.p[k] + self.rho0 * fJ.dot(xqk))
+
     @ti.kernel
     def _sample(self, m: ti.i32):
         h = self.h
         for q in range(m):
             xq = self.pts[q]
-            c = self.grid.cell_of(xq)
-            sw = 0.0
-            sp = 0.0
-            swf = 0.0
-            phi = 0.0
-            sv = ti.Vector([0.0, 0.0, 0.0])
-            for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                    rng = self.grid.column_range(c, dx, dy)
-                    for k in range(rng[0], rng[1]):
-                        kk = self.ps.kind[k]
-                        if kk == FLUID or ((kk == WALL or kk == VWM) and self.grid.active[k] == 1):
-                            r = (xq - self.ps.x[k]).norm()
-                            if r < 2.0 * h:
-                                w = cubic_w(r, h)
-                                sw += w
-                                sp += w * self.ps.p[k]
-                                if kk == FLUID:
-                                    swf += w
-                                    sv += w * self.ps.v[k]
-                                    phi += self.ps.m[k] / self.rho0 * w
+            acc = ti.Struct(sw=0.0, sp=0.0, swf=0.0, phi=0.0, sv=ti.Vector([0.0, 0.0, 0.0]))
+            self.grid.for_each_point_neighbor(xq, self._near, acc)
+            sw, sp, swf, phi, sv = acc.sw, acc.sp, acc.swf, acc.phi, acc.sv
             pq = sp / sw if sw > 0 else 0.0
             if self.wallmode[q] == 1:
                 # a sensor on a wall: fluid pressures carried to the sensor point with the Neumann vector
                 # of the nearest wall particle, p(X) = <p_k + rho0 f.(X - x_k)> (3.13) at the surface itself
-                best = 4.0 * h * h
-                jn = -1
-                for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                    for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                        rng = self.grid.column_range(c, dx, dy)
-                        for k in range(rng[0], rng[1]):
-                            if self.ps.kind[k] == WALL and self.grid.active[k] == 1:
-                                r2 = (xq - self.ps.x[k]).norm_sqr()
-                                if r2 < best:
-                                    best = r2
-                                    jn = k
+                near = ti.Struct(best=4.0 * h * h, jn=-1, s2=0.0)
+                self.grid.for_each_point_neighbor(xq, self._nearest_wall, near)
                 pq = 0.0
                 if ti.static(self.has_walls):
-                    if jn >= 0 and swf > 0:
-                        s2 = 0.0
-                        for dx in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                            for dy in ti.static(range(-self.grid.R, self.grid.R + 1)):
-                                rng = self.grid.column_range(c, dx, dy)
-                                for k in range(rng[0], rng[1]):
-                                    if self.ps.kind[k] == FLUID:
-                                        r = (xq - self.ps.x[k]).norm()
-                                        if r < 2.0 * h:
-                                            fJ = self.walls.neumann(k, jn)
-                                            s2 += cubic_w(r, h) * (self.ps.p[k] + self.rho0 * fJ.dot(xq - self.ps.x[k]))
-                        pq = s2 / swf
+                    if near.jn >= 0 and swf > 0:
+                        self.grid.for_each_point_neighbor(xq, self._on_wall, near)
+                        pq = near.s2 / swf
             self.pval[q] = pq
             self.vel[q] = sv / swf if swf > 0 else ti.Vector([0.0, 0.0, 0.0])
             self.phi[q] = phi

@@ -20,24 +20,25 @@ class PairCollisions:
         self.r = float(prm.collision_distance) * prm.d0
         self.on = self.r > 0.0
 
+    @ti.func
+    def _pair(self, i, j, acc: ti.template()):
+        if self.ps.kind[j] == FLUID:
+            xij = self.ps.x[i] - self.ps.x[j]
+            r = xij.norm()
+            if r < self.r and r > 1e-12 * self.h:
+                nn = xij / r
+                un = (self.ps.v[i] - self.ps.v[j]).dot(nn)
+                if un < 0.0:
+                    acc.dv -= 0.5 * un * nn
+
     @ti.kernel
     def apply(self, n: ti.i32):
-        h = self.h
         dt = self.dt_f[None]
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                dvc = ti.Vector([0.0, 0.0, 0.0])
-                for k in range(self.ps.nbr_count[i]):
-                    j = self.grid.nbr[i, k]
-                    if self.ps.kind[j] == FLUID:
-                        xij = self.ps.x[i] - self.ps.x[j]
-                        r = xij.norm()
-                        if r < self.r and r > 1e-12 * h:
-                            nn = xij / r
-                            un = (self.ps.v[i] - self.ps.v[j]).dot(nn)
-                            if un < 0.0:
-                                dvc -= 0.5 * un * nn
-                self.vc[i] = self.ps.v[i] + dvc
+                acc = ti.Struct(dv=ti.Vector([0.0, 0.0, 0.0]))
+                self.grid.for_each_neighbor(i, self._pair, acc)
+                self.vc[i] = self.ps.v[i] + acc.dv
         for i in range(n):
             if self.ps.kind[i] == FLUID:
                 vc = self.vc[i]

@@ -29,33 +29,36 @@ class Corrector:
         self.pair_gradient = prm.adjoint_walls()
         self.stats = ti.field(dtype=backend.float_type(), shape=3)   # 0 max speed, 1 NaN count, 2 largest shift
 
+    @ti.func
+    def _gradient(self, i, j, acc: ti.template()):
+        """Neighbour j's terms of the symmetric (2.33) and the difference gradient and of the moment matrix."""
+        h = self.h
+        xij = self.ps.x[i] - self.ps.x[j]
+        r = xij.norm()
+        gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
+        V = self.ps.m[j] / self.rho0
+        pj = self.ps.p[j]
+        if ti.static(self.pair_gradient):
+            if self.ps.kind[j] == WALL:
+                # the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) (3.12), as in the PPE
+                pj = self.ps.p[i] + self.rho0 * self.walls.neumann(i, j).dot(self.ps.x[j] - self.ps.x[i])
+        acc.gsym += V * (self.ps.p[i] + pj) * gradW                    # (2.33), rho = rho0
+        if ti.static(self.corrected_gradient):
+            acc.gdif += V * (pj - self.ps.p[i]) * gradW
+            acc.M += V * (-xij).outer_product(gradW)
+
     @ti.kernel
     def correct(self, n: ti.i32):
-        h = self.h
         dt = self.dt_f[None]
         self.stats[0] = 0.0
         self.stats[1] = 0.0
         self.stats[2] = 0.0
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                gsym = ti.Vector([0.0, 0.0, 0.0])
-                gdif = ti.Vector([0.0, 0.0, 0.0])
-                M = ti.Matrix.zero(float, 3, 3)
-                for k in range(self.ps.nbr_count[i]):
-                    j = self.grid.nbr[i, k]
-                    xij = self.ps.x[i] - self.ps.x[j]
-                    r = xij.norm()
-                    gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
-                    V = self.ps.m[j] / self.rho0
-                    pj = self.ps.p[j]
-                    if ti.static(self.pair_gradient):
-                        if self.ps.kind[j] == WALL:
-                            # the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) (3.12), as in the PPE
-                            pj = self.ps.p[i] + self.rho0 * self.walls.neumann(i, j).dot(self.ps.x[j] - self.ps.x[i])
-                    gsym += V * (self.ps.p[i] + pj) * gradW                    # (2.33), rho = rho0
-                    if ti.static(self.corrected_gradient):
-                        gdif += V * (pj - self.ps.p[i]) * gradW
-                        M += V * (-xij).outer_product(gradW)
+                acc = ti.Struct(gsym=ti.Vector([0.0, 0.0, 0.0]), gdif=ti.Vector([0.0, 0.0, 0.0]),
+                                M=ti.Matrix.zero(float, 3, 3))
+                self.grid.for_each_neighbor(i, self._gradient, acc)
+                gsym, gdif, M = acc.gsym, acc.gdif, acc.M
                 grad = gsym / self.lam
                 if ti.static(self.corrected_gradient):
                     if ti.abs(M.determinant()) > 0.1:

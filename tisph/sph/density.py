@@ -34,6 +34,20 @@ class DensityAndSurface:
         self.n_fs = prm.n_fs_value()
         self.delta = prm.surface_offset * prm.d0
 
+    @ti.func
+    def _sum(self, i, j, acc: ti.template()):
+        """Neighbour j's share of the density, the neighbour counts and the colour gradient of particle i."""
+        h = self.h
+        xij = self.ps.x[i] - self.ps.x[j]
+        r = xij.norm()
+        acc.rho += self.ps.m[j] * cubic_w(r, h)
+        if self.ps.kind[j] == FLUID:
+            acc.nfl += 1
+        if self.ps.kind[j] != WALL or self.walls.wet[j] == 1:
+            acc.count += 1
+            if r > 1e-12 * h:
+                acc.c += self.ps.m[j] / self.rho0 * cubic_dwdr(r, h) * xij / r
+
     @ti.kernel
     def update(self, n: ti.i32):
         h = self.h
@@ -41,21 +55,9 @@ class DensityAndSurface:
             if self.ps.kind[i] != FLUID:
                 self.ps.surface[i] = 0
                 continue
-            rho = self.ps.m[i] * cubic_w(0.0, h)
-            c = ti.Vector([0.0, 0.0, 0.0])
-            count = 1
-            nfl = 0
-            for k in range(self.ps.nbr_count[i]):
-                j = self.grid.nbr[i, k]
-                xij = self.ps.x[i] - self.ps.x[j]
-                r = xij.norm()
-                rho += self.ps.m[j] * cubic_w(r, h)
-                if self.ps.kind[j] == FLUID:
-                    nfl += 1
-                if self.ps.kind[j] != WALL or self.walls.wet[j] == 1:
-                    count += 1
-                    if r > 1e-12 * h:
-                        c += self.ps.m[j] / self.rho0 * cubic_dwdr(r, h) * xij / r
+            acc = ti.Struct(rho=self.ps.m[i] * cubic_w(0.0, h), c=ti.Vector([0.0, 0.0, 0.0]), count=1, nfl=0)
+            self.grid.for_each_neighbor(i, self._sum, acc)
+            rho, c, count, nfl = acc.rho, acc.c, acc.count, acc.nfl
             self.ps.rho[i] = rho
             if self.ps.kind[i] == FLUID:
                 surf = 0

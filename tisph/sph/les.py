@@ -22,14 +22,15 @@ class Smagorinsky:
         |S|_i^2 = -sum_j m_j (rho_i + rho_j)/(rho_i rho_j) |u_ij|^2 x_ij.grad W_ij / (2 (r^2 + eta^2))
         (rho = rho0); wall neighbours enter with their SGFGP-mapped velocity. For a linear velocity field
         this sum is G:G (G the velocity gradient), i.e. 2 S:S in pure shear."""
-        h = self.h
         for i in range(n):
-            s2 = 0.0
+            acc = ti.Struct(s2=0.0)
             if self.ps.kind[i] == FLUID:
-                for k in range(self.ps.nbr_count[i]):
-                    j = self.grid.nbr[i, k]
-                    xij = self.ps.x[i] - self.ps.x[j]
-                    r = xij.norm()
-                    uij = self.ps.v[i] - self.ps.v[j]
-                    s2 -= self.ps.m[j] / self.rho0 * uij.dot(uij) * r * cubic_dwdr(r, h) / (r * r + self.eta2)
-            self.nu_t[i] = self.cs_delta2 * ti.sqrt(ti.max(s2, 0.0))
+                self.grid.for_each_neighbor(i, self._strain, acc)
+            self.nu_t[i] = self.cs_delta2 * ti.sqrt(ti.max(acc.s2, 0.0))
+
+    @ti.func
+    def _strain(self, i, j, acc: ti.template()):
+        xij = self.ps.x[i] - self.ps.x[j]
+        r = xij.norm()
+        uij = self.ps.v[i] - self.ps.v[j]
+        acc.s2 -= self.ps.m[j] / self.rho0 * uij.dot(uij) * r * cubic_dwdr(r, self.h) / (r * r + self.eta2)

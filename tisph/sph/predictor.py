@@ -34,33 +34,54 @@ class Predictor:
         self.vs = ti.Vector.field(3, dtype=f, shape=cap)      # v*
         self.div = ti.field(dtype=f, shape=cap)                # div(v*)
 
+    @ti.func
+    def _viscous(self, i, j, acc: ti.template()):
+        """Morris (2.35) with rho_i = rho_j = rho0; nu_e = nu + nu_T (2.43); the wall model's shear."""
+        nu = self.nu
+        xij = self.ps.x[i] - self.ps.x[j]
+        r = xij.norm()
+        nu_ij = 2.0 * nu
+        if ti.static(self.has_les):
+            nu_ij = 2.0 * acc.nu_i
+            if self.ps.kind[j] == FLUID:
+                nu_ij = 2.0 * nu + self.les.nu_t[i] + self.les.nu_t[j]
+        F = r * cubic_dwdr(r, self.h) / (r * r + self.eta2)
+        acc.lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
+        if ti.static(self.has_friction):
+            if self.ps.kind[j] == WALL:
+                acc.lap += self.friction.acceleration(i, j, xij, r)
+
+    @ti.func
+    def _divergence(self, i, j, acc: ti.template()):
+        """Neighbour j's term of div(v*)_i (2.34): fluid and cells, and with the adjoint pair the walls."""
+        kj = self.ps.kind[j]
+        use = kj == FLUID or kj == VWM
+        pair = 0
+        if ti.static(self.adjoint):
+            if kj == WALL:
+                pair = 1
+        if use or pair == 1:
+            dt = self.dt_f[None]
+            xij = self.ps.x[i] - self.ps.x[j]
+            r = xij.norm()
+            gradW = cubic_dwdr(r, self.h) * xij / ti.max(r, 1e-12 * self.h)
+            dvj = self.vs[j] - self.vs[i]
+            if pair == 1:
+                # adjoint wall pair: the wall neighbour moves with the body
+                vsw = self.bodies.velocity(j) + dt * (self.g - 0.5 * self.bodies.acceleration(j))
+                dvj = vsw - self.vs[i]
+            acc.dv += self.ps.m[j] * dvj.dot(gradW)
+
     @ti.kernel
     def predict(self, n: ti.i32):
-        h = self.h
         dt = self.dt_f[None]
-        nu = self.nu
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                lap = ti.Vector([0.0, 0.0, 0.0])
-                nu_i = nu
+                acc = ti.Struct(lap=ti.Vector([0.0, 0.0, 0.0]), nu_i=self.nu)
                 if ti.static(self.has_les):
-                    nu_i += self.les.nu_t[i]
-                for k in range(self.ps.nbr_count[i]):
-                    j = self.grid.nbr[i, k]
-                    xij = self.ps.x[i] - self.ps.x[j]
-                    r = xij.norm()
-                    # Morris (2.35) with rho_i = rho_j = rho0; nu_e = nu + nu_T (2.43)
-                    nu_ij = 2.0 * nu
-                    if ti.static(self.has_les):
-                        nu_ij = 2.0 * nu_i
-                        if self.ps.kind[j] == FLUID:
-                            nu_ij = 2.0 * nu + self.les.nu_t[i] + self.les.nu_t[j]
-                    F = r * cubic_dwdr(r, h) / (r * r + self.eta2)
-                    lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
-                    if ti.static(self.has_friction):
-                        if self.ps.kind[j] == WALL:
-                            lap += self.friction.acceleration(i, j, xij, r)
-                self.vs[i] = self.ps.v[i] + dt * (lap + self.g)       # (2.26)
+                    acc.nu_i += self.les.nu_t[i]
+                self.grid.for_each_neighbor(i, self._viscous, acc)
+                self.vs[i] = self.ps.v[i] + dt * (acc.lap + self.g)   # (2.26)
             elif self.ps.kind[i] == VWM:
                 # a cell's v* is its velocity at t^n plus the gravity predictor: v*_j = U^{n+1} + dt (g - a)
                 # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
@@ -69,24 +90,7 @@ class Predictor:
             else:
                 self.vs[i] = self.ps.v[i]
         for i in range(n):
-            dv = 0.0
+            acc = ti.Struct(dv=0.0)
             if self.ps.kind[i] == FLUID:
-                for k in range(self.ps.nbr_count[i]):
-                    j = self.grid.nbr[i, k]
-                    kj = self.ps.kind[j]
-                    use = kj == FLUID or kj == VWM
-                    pair = 0
-                    if ti.static(self.adjoint):
-                        if kj == WALL:
-                            pair = 1
-                    if use or pair == 1:
-                        xij = self.ps.x[i] - self.ps.x[j]
-                        r = xij.norm()
-                        gradW = cubic_dwdr(r, h) * xij / ti.max(r, 1e-12 * h)
-                        dvj = self.vs[j] - self.vs[i]
-                        if pair == 1:
-                            # adjoint wall pair: the wall neighbour moves with the body
-                            vsw = self.bodies.velocity(j) + dt * (self.g - 0.5 * self.bodies.acceleration(j))
-                            dvj = vsw - self.vs[i]
-                        dv += self.ps.m[j] * dvj.dot(gradW)   # (2.34)
-            self.div[i] = dv / (self.rho0 * self.lam)
+                self.grid.for_each_neighbor(i, self._divergence, acc)
+            self.div[i] = acc.dv / (self.rho0 * self.lam)
