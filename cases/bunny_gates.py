@@ -34,7 +34,7 @@ class Params(ImpactParams):
     d0: float = 0.01
     dt: float = 0.0                 # 0: 0.05 d0 s/m (1e-3 at d0 = 0.02; the fixed 1e-3 hit Courant 0.5 at 0.01)
     t_end: float = 3.0
-    # adaptive dt (session 10): the falling water's impact throws a few particles off at 12 m/s, which stopped
+    # adaptive dt: the falling water's impact throws a few particles off at 12 m/s, which stopped
     # the fixed-dt run at d0 = 0.01 on the Courant guard; the step shortens there instead
     courant_target: float = 0.25
     alpha: float = 0.01

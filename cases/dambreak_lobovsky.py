@@ -9,17 +9,16 @@ p* = p/(rho0 g H), h* = h/H) with the single "peak event" run and the sensor-2 2
 repeat runs, and with the measured water levels (H = 0.3 m data only: ``--set H=0.6`` builds the 600 mm
 geometry and runs without the comparison). L. Lobovsky et al., J. Fluids Struct. 48 (2014) 407-434.
 
-Model choices (documented in README): the gate is a moving wall body ``gate_thickness`` thick (default:
+Model choices (docs/validation/dambreak_lobovsky.md): the gate is a moving wall body ``gate_thickness`` thick (default:
 the wall band, 3 d0) whose upstream face is at x = 0.6 m; it starts at full speed (the motion is tangential
 to its wetted face, so the Neumann term needs no acceleration) and stops once its lower edge is at the tank
 top. The tank width need not be a multiple of d0: the column is filled with the lattice rows that fit,
 centred across the width, and ``fluid_volume_ratio`` in the metrics says how much water that is.
-Since session 6 the case runs with the adjoint wall pair (``wall_divergence = auto``) and pair collisions
-(``collision_distance = 0.8``): the total energy never rises above its initial value (README, "Stability
-checks"); ``--set wall_divergence=none --set collision_distance=0`` gives the earlier scheme. Since session 13
-the slip walls carry the turbulent wall stress (``wall_friction = werner_wengle``; ``--set wall_friction=none``
-for the frictionless walls) and dt = 0.075 d0 s/m shortens where the Courant number would pass 0.3.
-Since session 15 the tank is closed by a lid at its top (``lid``), with a slot the gate is lifted through,
+The case uses the violent-flow preset (:class:`tisph.params.ImpactParams`: the adjoint wall pair and pair
+collisions; the total energy never rises above its initial value, docs/stability.md). The slip walls carry the
+turbulent wall stress (``wall_friction = werner_wengle``; ``--set wall_friction=none`` for frictionless walls)
+and dt = 0.075 d0 s/m shortens where the Courant number would pass 0.3.
+The tank is closed by a lid at its top (``lid``), with a slot the gate is lifted through,
 which the lifted gate closes: the jet up the downstream wall climbs above 0.6 m (1.1 m in the open tank at
 d0 = 0.01) and the experimenters' own group models the tank closed at 0.6 m (AQUAgpusph's 2D
 ``lobovsky_etal_2014`` example has a top wall there; the data README does not say). ``--set lid=false``
@@ -77,7 +76,7 @@ class Params(ImpactParams):
     lid: bool = True
     # the gauges read the highest surface in their column ("top"); "bed": the top of the water standing on
     # the floor, not a sheet under the lid above an air gap, but also not a plunging bore over its air
-    # cavity (README dam-break section, "Session 15")
+    # cavity (docs/validation/dambreak_lobovsky.md)
     gauge_layer: str = "top"
     column: float = 0.6          # water column length
     H: float = 0.3               # water depth

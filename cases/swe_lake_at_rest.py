@@ -2,7 +2,7 @@
 
 A still lake (eta = 0) over a rough bottom with three islands that rise above the water, Manning friction,
 open boundaries on the left and right and walls at the bottom and top. The exact solution stays at rest;
-the moving-shoreline rule of :mod:`tisph.swe.model` must not open any wet/dry face. Acceptance (issue 5):
+the moving-shoreline rule of :mod:`tisph.swe.model` must not open any wet/dry face. Acceptance:
 max |u| < 1e-10 m/s after 1000 steps. Reference: the well-balanced ("C-property") test of Bermudez &
 Vazquez (1994); Audusse et al. (2004) for the version with emerging islands.
 """

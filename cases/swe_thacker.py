@@ -9,7 +9,7 @@ rotates with omega = sqrt(2 g h0)/a:
 
 the wet region is the disc of radius a about (sigma cos(omega t), sigma sin(omega t)). Defaults h0 = 0.1 m,
 a = 1 m, sigma = 0.5 m on [-2, 2]^2 (walls far from the water). After one period T = 2 pi / omega the
-checks (issue 5) are the slope of the plane fitted to eta on wet cells (exact: 2 sigma h0/a^2 = 0.1 in x,
+checks are the slope of the plane fitted to eta on wet cells (exact: 2 sigma h0/a^2 = 0.1 in x,
 0 in y; ``slope_rel_error`` <= 2 %) and the shoreline on the axes through the disc centre (exact x = -0.5,
 1.5 on y = 0 and y = -1, 1 on x = 0.5; ``shoreline_error_cells`` <= 2 at dx = 0.02); ``eta_rel_l2`` is the
 error norm whose observed order over three resolutions the validation test reports. After whole periods the

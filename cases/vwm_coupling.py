@@ -13,11 +13,10 @@ across the interface (``p_jump_rms``: RMS over time and the five plate lines of 
 p(x_w + d0/2) - p(x_w - d0/2) between the coupled run and the reference, over rho0 g h).
 The reference is read from ``runs/wavemaker_reference_<D>`` (``--set reference=DIR`` for another), made by
 ``python scripts/run.py wavemaker_reference --d0 D --out runs/wavemaker_reference_<D>``.
-Both cases run with the adjoint wall pair and pair collisions (session 6; README "Stability checks"), so a
-reference made before session 6 should be re-made. Since session 12 the wave maker reads the record at its
-first fluid layer (``level0_xi = auto``: +d0/2 in version 2, -d0/2 in version 1) and gives cells to the
-part-wet top row (``top_row = fraction``); a record made before session 12 holds only the -d0/2 column and
-drives version 2 about one d0 ahead of its reference: re-make it.
+Both runs use the violent-flow preset (:class:`tisph.params.ImpactParams`). The wave maker reads the record at
+its first fluid layer (``level0_xi = auto``: +d0/2 in version 2, -d0/2 in version 1) and gives cells to the
+part-wet top row (``top_row = fraction``); a record that holds only the -d0/2 column drives version 2 about
+one d0 ahead of its reference: re-make it.
 """
 from __future__ import annotations
 
@@ -51,10 +50,9 @@ class Params(ImpactParams):
     remove_depth: float = 0.0     # fluid is removed behind the cells' front face minus this many d0
     travel: str = "row"           # cell travel per row (thesis 4.1) or per line position ("column")
     top_row: str = "fraction"     # cells also in the part-wet top row, releasing by its wet share ("centre":
-    #                               rows whose centre is below the level, the thesis' 4.1; until session 12)
+    #                               rows whose centre is below the level, the thesis' 4.1 as written)
     level0_xi: str = "auto"       # where the record is read, in d0 ahead of the plane; auto: +0.5 (the first
-    #                               fluid layer) in version 2, -0.5 (the front cells) in version 1; until
-    #                               session 12 both read at -0.5
+    #                               fluid layer) in version 2, -0.5 (the front cells) in version 1
     zoom: int = 1                 # reference spacing = zoom * d0 (vwm_zoom: 2)
     probe_every: float = 0.02
     lost_particles: str = "remove"
@@ -118,8 +116,8 @@ class VWMCoupling(Case):
         self.rec = rec
         if p.version == 2 and len(rec.u_xi) == 1:
             import sys
-            print(f"[{self.name}] note: {p.record_path()} holds the velocity at xi = -d0/2 only (a record made "
-                  f"before session 12), so the wave maker reads it there, which puts the wave about one d0 ahead "
+            print(f"[{self.name}] note: {p.record_path()} holds the velocity at xi = -d0/2 only (a record of "
+                  f"the one-column format), so the wave maker reads it there, which puts the wave about one d0 ahead "
                   f"of the reference; re-make the reference for the +d0/2 column", file=sys.stderr)
         sc, self.band = wt.build(p.d0, p.h_factor, wt.X_WM, plates=False)
         plane = InflowPlane((wt.X_WM, 0.0, 0.0), (1.0, 0.0, 0.0), wt.W, wt.H_WM, p.d0)
