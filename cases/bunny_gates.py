@@ -1,4 +1,4 @@
-"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); settles to within 3.4 % / 2.0 % at d0 = 0.02 / 0.01 (README).
+"""Water released onto the Stanford bunny by two gates that slide open (thesis 3.3.3); settles to within 3.4 % / 2.0 % at d0 = 0.02 / 0.01 (docs/validation/bunny_gates.md).
 
 The bunny (``stanford_bunny/bun_zipper.ply`` through the data registry, z-up, holes closed) stands on the
 floor of a 0.3 x 0.3 m tank. Above it a 0.20 m deep layer of water rests on two horizontal gate plates
@@ -171,7 +171,7 @@ class BunnyGates(BunnyStatic):
         x = c["x"][fl]
         in_tank = np.all((x[:, :2] > 0) & (x[:, :2] < [p.L, p.W]), axis=1) & (x[:, 2] > 0) & (x[:, 2] < self.top)
         # hydrostatics of the water the tank holds: the level its volume and the submerged bunny fill
-        # (README "Bunny with opening gates"); the level the gauges read is reported beside it
+        # (docs/validation/bunny_gates.md); the level the gauges read is reported beside it
         # each particle stands for d0^3 of water (the fill box holds exactly its volume / d0^3 particles); its
         # mass is rho0 d0^3 over the lattice kernel sum d0^3 sum W (1.0008 at h = 1.2 d0)
         theory = self.level_theory(int(in_tank.sum()), p.d0 ** 3)

@@ -4,8 +4,8 @@ Water 0.2 x 0.2 x 0.2 m at rest in an open tank with SGFGP level-0 walls (three 
 wetted surface). A pressure probe reads the wall pressure at the middle of the bottom. The reference is
 the true column p = rho0 g (H - z) with H = 0.2 m (the nominal depth the particles fill).
 ``--set velocity_noise=V`` gives the particles a seeded random velocity of rms V (m/s): the stability check
-(a perturbed resting tank must not gain energy; ``fluid_ke`` + ``fluid_pe`` in probes.csv, README
-"Stability checks").
+(a perturbed resting tank must not gain energy; ``fluid_ke`` + ``fluid_pe`` in probes.csv,
+docs/stability.md).
 Asai et al. / thesis section 3.3.1, Fig. 3.10-3.12.
 """
 from __future__ import annotations

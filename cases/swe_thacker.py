@@ -41,7 +41,7 @@ class Params(SWEParams):
     probe_every: float = 0.01
     # the positivity limit (a face takes at most a quarter of its upstream cell's water per step) binds on the
     # receding film when v dt / dx > 0.25 D_upstream / D_face; Thacker's v dt / dx is 0.25 at cfl 0.5, so the
-    # film drains late and leaves a tail (3-4 cells at cfl 0.35-0.5, 2 cells at 0.25-0.3; README, Level-0)
+    # film drains late and leaves a tail (3-4 cells at cfl 0.35-0.5, 2 cells at 0.25-0.3; docs/validation/swe_thacker.md)
     cfl: float = 0.3
 
     def validate(self):

@@ -17,7 +17,7 @@ import datetime
 import os
 import sys
 
-from .case import CaseError
+from .errors import CaseError
 
 EXIT_USAGE = 2
 
@@ -153,7 +153,7 @@ def main(argv=None) -> int:
         n_thin = int(sim.scene.notes.get("n_wall_thin", 0))
         if n_thin:
             print(f"[{case_cls.name}] {n_thin} wall particles stand for parts thinner than d0 = {sim.cfg.d0:g} m "
-                  "(represented dilated to the lattice; README 'Geometry')", file=sys.stderr, flush=True)
+                  "(represented dilated to the lattice; docs/guide.md)", file=sys.stderr, flush=True)
     res = sim.run()
     s = res.summary
     if not args.quiet:

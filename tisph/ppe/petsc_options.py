@@ -7,7 +7,7 @@ program. Library code calls :func:`petsc` to get the module (initialising with n
 **BLAS threads.** PETSc's vector operations (the dot products and axpys of every CG/BiCGStab iteration) go
 to OpenBLAS, whose pthread build splits long vectors over as many threads as there are cores and lets the
 idle threads spin (sched_yield) between calls. Next to Taichi's own threads, or a second run on the same
-machine, that spinning takes the CPU (README "Throughput"). So the BLAS libraries loaded in the process are
+machine, that spinning takes the CPU (docs/performance.md). So the BLAS libraries loaded in the process are
 limited to ``TISPH_BLAS_THREADS`` threads (default 1; 0 leaves them as they are), with threadpoolctl.
 Parallel solves are meant to come from MPI ranks.
 """
