@@ -7,7 +7,7 @@ the benchmark's own ``Benchmark_2_Bathymetry.asc`` (elevation, positive up; valu
 :mod:`tisph.swe.bathymetry` and the data registry. Manning n = 0.01 s m^-1/3 is assumed for the lab bed (not
 fitted; ``--set manning=0`` gives the frictionless run).
 
-Checks (issue 5): gauges ch5 (4.521, 1.196), ch7 (4.521, 1.696), ch9 (4.521, 2.196) against the lab records
+Checks: gauges ch5 (4.521, 1.196), ch7 (4.521, 1.696), ch9 (4.521, 2.196) against the lab records
 (``output_ch5-7-9_anuga.txt``, cm; each record's mean over t < 5 s, the gauge's zero offset of 0.2-0.35 cm,
 is removed): ``gauge_peak_rel_error`` (max over the three gauges of |peak_sim - peak_lab| / peak_lab, peaks
 over t <= t_end) and ``gauge_peak_time_error`` (s); ``runup_max``, the highest water level on land wetted
@@ -28,7 +28,6 @@ from tisph.swe.sources import BoundarySeries
 
 GAUGES = {"ch5": (4.521, 1.196), "ch7": (4.521, 1.696), "ch9": (4.521, 2.196)}
 RUNUP_POINT = (5.1575, 1.88)
-RUNUP_OBSERVED = (0.0875, 0.09, 0.08, 0.09, 0.1, 0.09)     # OBS_RUNUP.txt, six runs at (5.1575, 1.88)
 
 
 @dataclass
@@ -62,6 +61,20 @@ def read_lab_gauges(path):
         v = a[:, k + 1] / 100.0                            # cm -> m
         out[name] = v - np.mean(v[t < 5.0])
     return t, out
+
+
+def read_observed_runup(path, point=RUNUP_POINT):
+    """The observed maximum run-ups (m, one per repeat run) at ``point`` from ``OBS_RUNUP.txt``: its rows
+    ``x y runup...`` (lab scale; header lines skipped)."""
+    with open(path) as fh:
+        for line in fh:
+            try:
+                row = [float(v) for v in line.split()]
+            except ValueError:
+                continue
+            if len(row) > 2 and abs(row[0] - point[0]) < 1e-9 and abs(row[1] - point[1]) < 1e-9:
+                return row[2:]
+    raise data.DataError(f"{path} has no run-up row at {point}")
 
 
 def peak(t, v, t_max):
@@ -109,9 +122,10 @@ class SWEOkushiri(SWECase):
     def metrics(self, run):
         t_end = run.summary["t_end"]
         R, where = self.runup(run)
-        obs = float(np.mean(RUNUP_OBSERVED))
-        out = {"runup_max": R, "runup_at": where, "runup_observed_mean": obs, "runup_rel_error": abs(R - obs) / obs}
+        out = {"runup_max": R, "runup_at": where}
         try:
+            obs = float(np.mean(read_observed_runup(data.path("okushiri_monai", "OBS_RUNUP.txt", self._dd()))))
+            out.update({"runup_observed_mean": obs, "runup_rel_error": abs(R - obs) / obs})
             t_lab, lab = read_lab_gauges(data.path("okushiri_monai", "output_ch5-7-9_anuga.txt", self._dd()))
         except data.DataError as exc:
             out["reference_data"] = str(exc)

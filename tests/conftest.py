@@ -1,4 +1,4 @@
-"""Test set-up: one Taichi init per session on ONE thread (atomics reorder sums), PETSc with no options."""
+"""Test set-up: one Taichi init per test process on ONE thread (atomics reorder sums), PETSc with no options."""
 import os
 import sys
 

@@ -6,6 +6,7 @@ import importlib.util
 import inspect
 import os
 import pkgutil
+import sys
 
 from .case import Case, CaseError
 
@@ -41,9 +42,13 @@ def load_case(name_or_path: str):
             raise CaseError(f"case file {name_or_path!r} does not exist")
         spec = importlib.util.spec_from_file_location(f"user_case_{abs(hash(path))}", path)
         mod = importlib.util.module_from_spec(spec)
+        # the module must be in sys.modules while it runs: a dataclass (a case's Params) looks its own
+        # module up there to resolve the annotations
+        sys.modules[spec.name] = mod
         try:
             spec.loader.exec_module(mod)
         except Exception as exc:  # a user's file with an error: say which and why
+            sys.modules.pop(spec.name, None)
             raise CaseError(f"case file {name_or_path!r} failed to import: {type(exc).__name__}: {exc}") from exc
         cls = _case_from_module(mod)
         if cls is None or not (inspect.isclass(cls) and issubclass(cls, Case)):

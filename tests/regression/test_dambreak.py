@@ -111,11 +111,17 @@ def test_the_lid_closes_the_tank_with_a_slot_for_the_gate(tmp_out):
     missing = [v for v in interior if v not in cols_x]
     assert missing and all(xg0 < v < xg1 for v in missing)
     # the lifted gate's lower face ends at the lid's lower face
-    assert sim.case.params.tank() == pytest.approx(0.6)
+    assert p.tank() == pytest.approx(0.6)
+    d = c["d"][:n]
+    lid_face = x[inner][:, 2] - d[inner] * nrm[inner][:, 2]          # the lid's wetted-surface points
+    assert np.allclose(lid_face, p.tank(), atol=1e-9)
     g = body == 0
-    surf = x[g] - c["d"][:n][g, None] * nrm[g]          # the gate's wetted-surface points
-    assert surf[:, 2].min() + p.tank() == pytest.approx(p.tank(), abs=1e-9)       # lifted by tank(), then stops
-    assert sim.case.gate_box[0] == xg0 and np.all((x[g][:, 0] > xg0) & (x[g][:, 0] < xg1))   # it fits the slot
+    surf = x[g] - d[g, None] * nrm[g]                  # the gate's wetted-surface points
+    motion = sim.scene.bodies[0].motion
+    lift = motion.displacement(motion.t_stop + 1.0)    # at rest after it stops
+    assert np.allclose(lift, (0.0, 0.0, p.tank()), atol=1e-9)
+    assert surf[:, 2].min() + lift[2] == pytest.approx(p.tank(), abs=1e-9)
+    assert np.all((x[g][:, 0] > xg0) & (x[g][:, 0] < xg1))       # it fits the slot
     # fluid above the lid, inside the footprint, is outside the fluid region: lost through a wall
     above = np.array([[1.0, sim.case.y0 + 0.5 * p.W, p.tank() + 0.5 * p.d0]])
     below = np.array([[1.0, sim.case.y0 + 0.5 * p.W, p.tank() - 0.5 * p.d0]])

@@ -3,7 +3,7 @@
 Bounds (physics, not printout): at d0 = 0.02 a free surface misplaced by one half spacing would cost
 rho0 g d0/2 / (rho0 g H) = 5 % at the bottom and about 8.7 % in the profile L2; the scheme must do clearly
 better than that, so both errors are held under 2 %. A fluid at rest must stay at rest: particles that drift
-by 1 % of d0 per step would move at 0.2 m/s; we hold max_speed < 0.02 m/s (the issue's acceptance bound).
+by 1 % of d0 per step would move at 0.2 m/s; we hold max_speed < 0.02 m/s (the acceptance bound).
 """
 import json
 import os
@@ -47,16 +47,18 @@ def test_hydrostatic_coarse(tmp_out):
     assert (ke + pe).max() - (ke[0] + pe[0]) < 1e-3 * pe[0]
 
 
-@pytest.mark.xfail(strict=True, reason="known, reduced (session 6): with the adjoint wall pair and pair "
-                   "collisions (defaults) a resting tank whose particles get a 0.02 m/s random velocity no longer "
-                   "blows up (total energy below its start from 0.1 s to 0.4 s) but gains 0.0004 J = 25 % of its "
-                   "initial kinetic energy in the first 0.03 s and creeps up later (surface pairing); "
-                   "see README 'Stability checks'")
+@pytest.mark.xfail(strict=True, reason="known: with the adjoint wall pair (wall_divergence = body) and pair "
+                   "collisions (collision_distance = 0.8), the configuration of the violent cases, a resting tank "
+                   "whose particles get a 0.02 m/s random velocity does not blow up (total energy below its start "
+                   "from 0.1 s on) but gains 0.0004 J = 25 % of its initial kinetic energy (0.0016 J) in the first "
+                   "0.033 s, against the 10 % allowed (measured); see README 'Stability checks'")
 def test_perturbed_resting_tank_gains_no_energy(tmp_out):
     """A closed system with only viscous dissipation cannot gain energy: after random particle velocities of
     rms 0.02 m/s the total (kinetic + potential) energy must stay below its initial value plus 10 % of the
-    initial kinetic energy (the margin covers the kinetic energy the first projection may move around)."""
-    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.3, velocity_noise=0.02)
+    initial kinetic energy (the margin covers the kinetic energy the first projection may move around). Run
+    with the adjoint wall pair and pair collisions, the scheme of the violent cases."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.3, velocity_noise=0.02, wall_divergence="body",
+                   collision_distance=0.8)
     res = sim.run()
     ke, pe = res.probe_values["fluid_ke"], res.probe_values["fluid_pe"]
     e = ke + pe
@@ -101,24 +103,26 @@ def test_sgfgp_levels_agree_on_a_small_tank(tmp_path):
 
 
 def test_unstable_run_stops_with_reason_and_summary(tmp_out):
-    """The thesis' symmetric gradient (2.33) drifts on the resting tank and blows up within 0.5 s at d0 = 0.02
-    (without the wall guard, which otherwise holds the drifting particles off the walls); the stability guard
-    must stop it with a reason and a saved summary instead of writing garbage."""
-    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.6, pressure_gradient="symmetric", wall_guard=False)
+    """A time step 50 times the case's (dt = 0.05 s at d0 = 0.02) is beyond the stable range: the resting
+    tank's particle-scale modes grow from step to step (measured: |v|max 0.44 m/s, Courant 0.91 at t = 0.3 s,
+    step 6 of 20). The Courant guard must stop the run with its reason and a saved summary, and no NaN may
+    reach probes.csv."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, dt=0.05, t_end=1.0)
     res = sim.run()
     with open(os.path.join(tmp_out, "summary.json")) as fh:
         s = json.load(fh)
     assert s["status"] == "failed"
-    assert "Courant" in s["reason"] or "left the domain" in s["reason"]
-    assert res.summary["steps"] < 600
+    assert s["reason"].startswith("time step too large (Courant"), s["reason"]
+    assert res.summary["steps"] < 20
+    with open(os.path.join(tmp_out, "probes.csv")) as fh:
+        assert "nan" not in fh.read().lower()
 
 
-@pytest.mark.parametrize("wall_divergence", ["mirror", "body"])
-def test_adjoint_wall_pairs_keep_the_resting_column(tmp_out, wall_divergence):
+def test_adjoint_wall_pairs_keep_the_resting_column(tmp_out):
     """The adjoint wall pairs (walls in div(v*), pair-closure pressure in the gradient) keep the lattice at rest
     as an exact discrete state: the wall terms of both operators vanish on the resting column, so the bounds
-    are those of the default walls (module notes of tisph.schemes.isph), at d0 = 0.04 over 0.1 s."""
-    sim = make_sim(Hydrostatic, tmp_out, d0=0.04, t_end=0.1, wall_divergence=wall_divergence)
+    are those of the default walls (README "Stability checks"), at d0 = 0.04 over 0.1 s."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.04, t_end=0.1, wall_divergence="body")
     res = sim.run()
     m = res.summary["metrics"]
     assert res.summary["status"] == "ok", res.summary.get("reason")

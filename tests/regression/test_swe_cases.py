@@ -1,7 +1,7 @@
 """Level-0 cases at coarse resolution (fast tier), run through the same runner as scripts/run.py.
 
 Bounds come from the physics and the resolution, not from a printout:
-* lake at rest: the discrete steady state is exact, so round-off only (1e-10 m/s, the issue's bound);
+* lake at rest: the discrete steady state is exact, so round-off only (1e-10 m/s, the acceptance bound);
 * plane beach at dx = 0.05 d: the run-up tongue (R cot(beta) = 1.8 d) spans 35 cells; a first-order
   shoreline that lags 4 cells costs 4 dx tan(beta) = 0.01 d, 11 % of R, so R/d within 12 % of the run-up law;
   the offshore profiles are smooth (width ~ 20 d / 400 cells), 5 % L2 against the analytic profiles;
@@ -10,7 +10,7 @@ Bounds come from the physics and the resolution, not from a printout:
   uniform current itself must not be damped by the convection (the face-flux form's drag u^2 dx |h''| / 2
   cost 11 % of the slope at this dx, the downstream-depth form 6.5 %): slope within 10 %;
 * Monai with every second node (dx = 0.028 m, 1.9 cells per cm of gauge wave front): gauge peaks within the
-  issue's 20 % and their timing within its 0.5 s.
+  acceptance's 20 % and their timing within its 0.5 s.
 """
 import json
 import os

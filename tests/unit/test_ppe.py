@@ -140,8 +140,9 @@ def test_levels_1_2_are_non_symmetric_and_consistent(tmp_path, level):
     asym = abs(A - A.T).max() / abs(A).max()
     assert asym > 1e-3
     cols = sim.ps.to_numpy()
-    # the wide stencil reaches beyond the particle's own support: a wall neighbour's pressure is a mean over
-    # the fluid around that wall particle, so a row couples fluid particles up to two supports apart
+    # where the wall neighbours' pressures come from: level 2 (Shepard) takes the fluid in the marker's own
+    # support, so a row reaches beyond the particle's support; level 1 takes the fluid in the supports shared
+    # by the marker and the particle (3.14), so a row stays within the particle's support
     n = sim.ps.n
     fluid = cols["kind"][:n] == 0
     x_row = np.full((nrows, 3), np.nan)
@@ -151,7 +152,10 @@ def test_levels_1_2_are_non_symmetric_and_consistent(tmp_path, level):
     reach = np.linalg.norm(x_row[C.row[nz]] - x_row[C.col[nz]], axis=1)
     support = 2.0 * sim.params.h_factor * sim.params.d0
     assert np.isfinite(reach).all()
-    assert reach.max() > 1.2 * support
+    if level == 2:
+        assert reach.max() > 1.2 * support
+    else:
+        assert reach.max() < support
     p = sp.linalg.spsolve(A.tocsc(), sch.ppe.b[:nrows].copy())
     z = cols["x"][: sim.ps.n][cols["kind"][: sim.ps.n] == 0][:, 2]
     prm = sim.params

@@ -185,13 +185,12 @@ def test_cross_convection_reads_a_shoreline_film_with_its_own_depth():
 
 
 @pytest.mark.parametrize("axis", ["x", "y"])
-@pytest.mark.parametrize("receding", [True, False])
-def test_a_receding_shoreline_face_advects_with_its_own_velocity(receding, axis):
+def test_a_receding_shoreline_face_advects_with_its_own_velocity(axis):
     """A uniform current u = 0.5 m/s leaves a shoreline toward deeper water (flat surface, depth rising 2 mm
     per cell from a film of 2 mm). Every wet face's momentum flux difference is u^2 (D_downstream - D_upstream)
     / dx = u^2 h' (the exact d(u^2 D)/dx), the face behind the last wet cell included: its upstream face is
-    dry, so without ``receding_advection`` it advects nothing, keeps its discharge while the film drains,
-    and u = M / D_f grows (Thacker's receding tail). With the term the tendency is the exact one there too."""
+    dry, so it advects with its own velocity (otherwise it would keep its discharge while the film drains,
+    and u = M / D_f would grow: Thacker's receding tail)."""
     n, dx, U = 12, 0.02, 0.5
     depth = 0.002 * (np.arange(n) - 2.0)            # cells 0-2 dry land (h <= 0), cell 3 a 2 mm film
     D = np.maximum(depth, 0.0)
@@ -200,10 +199,10 @@ def test_a_receding_shoreline_face_advects_with_its_own_velocity(receding, axis)
         if D[k - 1] > 0 and D[k] > 0:
             q[k] = U * 0.5 * (D[k - 1] + D[k])
     if axis == "x":
-        m = SWEModel(n, 1, dx, dx, eps_dry=1e-6, receding_advection=receding)
+        m = SWEModel(n, 1, dx, dx, eps_dry=1e-6)
         m.set_state(depth[:, None], np.zeros((n, 1)), M=q[:, None])
     else:
-        m = SWEModel(2, n, dx, dx, eps_dry=1e-6, receding_advection=receding)   # two identical columns
+        m = SWEModel(2, n, dx, dx, eps_dry=1e-6)    # two identical columns
         m.set_state(np.repeat(depth[None, :], 2, 0), np.zeros((2, n)), N=np.repeat(q[None, :], 2, 0))
     dt = 1e-6                                       # the positivity cap stays far away
     m.momentum(dt, *m._kinds, 0.0, 0.0, 0.0, 0.0)
@@ -212,7 +211,4 @@ def test_a_receding_shoreline_face_advects_with_its_own_velocity(receding, axis)
     exact = U ** 2 * 0.002 / dx                     # u^2 h' = 0.025 m^2/s^2
     assert tend[5:n] == pytest.approx(exact, rel=1e-9)          # faces behind wet faces: the exact term
     front = 4                                       # the face between the film (cell 3) and cell 4
-    if receding:
-        assert tend[front] == pytest.approx(exact, rel=1e-9)
-    else:
-        assert tend[front] == 0.0
+    assert tend[front] == pytest.approx(exact, rel=1e-9)

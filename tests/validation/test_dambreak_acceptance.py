@@ -1,7 +1,7 @@
-"""Issue acceptance and stability for the Lobovsky dam break and the long hydrostatic run (slow: make validation).
+"""Acceptance and stability for the Lobovsky dam break and the long hydrostatic run (slow: make validation).
 
 * the dam break runs to t* = 7 at d0 = 0.02 and 0.01 with no NaN, no particle through or inside a wall, and
-  no lost particle (the tank closed by its lid, since session 15);
+  no lost particle (the tank is closed by its lid);
 * at d0 = 0.01: |impact_t_error| <= 0.15, sensor2_peak in [1.4, 2.6], sensor2_band_rmse <= 0.25;
 * a 10 s hydrostatic run stays at rest: max_speed < 0.02 m/s, bottom pressure error < 1 %.
 """

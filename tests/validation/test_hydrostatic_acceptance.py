@@ -1,6 +1,6 @@
-"""Issue acceptance for the hydrostatic tank at the defaults (d0 = 0.01 and 0.02, t_end = 1 s), every preset.
+"""Acceptance for the hydrostatic tank at the defaults (d0 = 0.01 and 0.02, t_end = 1 s), every preset.
 
-Slow (about an hour on 2 cores, mostly the LU reference): ``make validation``. Bounds from the issue: p_bottom_rel_error and
+Slow (about an hour on 2 cores, mostly the LU reference): ``make validation``. Acceptance bounds: p_bottom_rel_error and
 p_profile_rel_l2 below 3 % at d0 = 0.01, max_speed < 0.02 m/s, n_lost = 0, for CG/Jacobi, BiCGStab/ILU,
 CG/GAMG and LU; summary.json names the KSP and PC used.
 """

@@ -1,4 +1,4 @@
-"""Issue acceptance for hydrostatic_objects (levels 0, 1, 2) and bunny_static at their defaults, and bunny_gates at
+"""Acceptance for hydrostatic_objects (levels 0, 1, 2) and bunny_static at their defaults, and bunny_gates at
 d0 = 0.02 (slow)."""
 import json
 import os
@@ -40,7 +40,7 @@ def test_bunny_static(tmp_path):
 
 
 def test_bunny_gates_settles_to_hydrostatic_at_d0_0_02(tmp_path):
-    """Issue 4, part 6, at d0 = 0.02 (about 9 min on one thread): after the gates open and the water falls
+    """The bunny_gates acceptance at d0 = 0.02 (about 9 min on one thread): after the gates open and the water falls
     onto the bunny, the six surface points read hydrostatics under the level the water's volume and the
     bunny fill within 5 % (averaged over the last 0.5 s), no fluid is inside the bunny or the walls and none
     left the tank. At this resolution the ears (6-12 mm thick) are thinner than d0: the thin-part wall

@@ -34,9 +34,6 @@ class SWEParams:
     convection: bool = True       # False: linear long waves (no advection terms)
     convection_depth: str = "downstream"  # upwinded face u^2 times the downstream cell depth; "face": M^2/D
     conv_depth: float = 0.0       # advection only where both cells are deeper (m); 0: eps_dry
-    # the face behind a receding shoreline (its upstream cell the last wet one) advects with its own velocity
-    # (downstream form only); False: no advection there (before session 10)
-    receding_advection: bool = True
 
     def validate(self) -> list:
         errs = []

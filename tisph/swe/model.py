@@ -23,7 +23,7 @@ Leap-frog: eta lives at whole steps n, M and N at half steps n + 1/2. One step i
    side of it: exact to second order for a uniform current over a curved bed. ``"face"`` is TUNAMI-N2's
    upwinded face flux M^2/D_f, whose difference is shifted by dx/2 upstream: a drag u^2 (dx/2) |h''| per
    area that damps a uniform current (Thacker: amplitude 0.943 after one period at dx = 0.02, against
-   0.985 with "downstream"; Monai run-up 0.072 m against 0.089 m; README, Level-0);
+   0.985 with "downstream"; Monai run-up 0.072 m against 0.089 m; docs/method.md);
 3. commit: the previous fluxes are kept so that outputs can average M, N over the two leap-frog levels
    (M(t^{n+1}) ~ (M^{n+1/2} + M^{n+3/2}) / 2, aligned with eta^{n+1}).
 
@@ -35,8 +35,8 @@ flow while the face is still closed (M = 0): the front then moves with the flow 
 surface gradient alone (measured: plane-beach run-up error 4.1 % -> 0.7 % at dx = 0.0125 d, Thacker slope error
 7.9 % -> 5.5 % at dx = 0.02). The face behind a receding shoreline (its upstream cell the last wet one, so
 its upstream face has a dry side) advects with its own velocity, u^2 (D_downstream - D_upstream) / dx: without
-that term it kept its discharge while the film drained and u = M / D_f grew (``receding_advection``; Thacker
-at cfl 0.3: shoreline 3 -> 2 cells). Other advection from a face with a dry side is left out, and each face may take at most
+that term it kept its discharge while the film drained and u = M / D_f grew (Thacker at cfl 0.3: shoreline
+3 -> 2 cells; downstream form only). Other advection from a face with a dry side is left out, and each face may take at most
 a quarter of the upwind cell's water per step (positivity; without it the thin films blow up). A lake at rest (eta = 0 on every wet cell, M = N = 0) is then an exact discrete
 steady state: every pressure gradient between wet cells is zero and no wet/dry face opens.
 
@@ -68,7 +68,7 @@ class SWEModel:
 
     def __init__(self, nx: int, ny: int, dx: float, dy: float, g: float = 9.81, eps_dry: float = 1.0e-5,
                  u_max: float = 0.0, bc=None, convection: bool = True, conv_depth: float = 0.0,
-                 convection_depth: str = "downstream", receding_advection: bool = True):
+                 convection_depth: str = "downstream"):
         if nx < 2 or ny < 1:
             raise ValueError(f"grid of {nx} x {ny} cells is too small")
         self.nx, self.ny, self.dx, self.dy = int(nx), int(ny), float(dx), float(dy)
@@ -81,7 +81,7 @@ class SWEModel:
         # squared times the depth downstream of that face (module notes)
         self.downstream = convection_depth == "downstream"
         # a face whose upstream cell is the last wet one (a receding shoreline) advects with its own velocity
-        self.receding = bool(receding_advection) and self.downstream
+        self.receding = self.downstream
         # advection terms only between cells deeper than this (thin shoreline films carry none)
         self.eps_conv = float(conv_depth) if conv_depth > 0 else self.eps
         bc = dict(bc or {})
