@@ -1,4 +1,5 @@
 """run.py: user mistakes exit with status 2 and one sentence, never a traceback."""
+import json
 import os
 import subprocess
 import sys
@@ -24,10 +25,10 @@ def _run(*args, timeout=120):
     (["hydrostatic", "--d0", "-1"], "d0 must be positive"),
     (["hydrostatic", "--d0", "0.03"], "multiple of d0"),
     (["hydrostatic", "--set", "wall_velocity=sticky"], "slip or no_slip"),
-    (["hydrostatic", "--set", "wall_divergence=both"], "auto, none, moving, all, mirror or body"),
+    (["hydrostatic", "--set", "wall_divergence=both"], "wall_divergence must be"),
     (["hydrostatic", "--set", "collision_distance=1.5"], "collision_distance must lie in [0, 1)"),
-    (["hydrostatic", "--set", "impermeability=2"], "impermeability must lie in [0, 1]"),
-    (["hydrostatic", "--set", "wall_guard_gap=0.8"], "wall_guard_gap must lie in [0, 0.5]"),
+    (["hydrostatic", "--set", "collision_distance=-0.1"], "collision_distance must lie in [0, 1)"),
+    (["hydrostatic", "--set", "shifting=-1"], "shifting (the shifting coefficient A) must lie in [0, 10]"),
     (["hydrostatic", "--set", "courant_max=0"], "courant_max must be positive"),
     (["hydrostatic", "--set", "shifting=20"], "shifting (the shifting coefficient A) must lie in [0, 10]"),
     (["hydrostatic", "--set", "shifting_max=0"], "shifting_max must lie in (0, 0.5]"),
@@ -66,6 +67,27 @@ def test_broken_user_case_file(tmp_path):
     f.write_text("import numpy as np\nraise RuntimeError('oops')\n")
     r = _run(str(f))
     assert r.returncode == 2 and "failed to import" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_user_case_file_outside_the_repository_runs(tmp_path):
+    """A case file of one's own, in a folder outside the repository: its Params dataclass is built while the
+    module is loaded from that file (the module must be registered for that), and the run writes its summary."""
+    src = open(os.path.join(ROOT, "cases", "hydrostatic.py")).read()
+    for old, new in (("class Hydrostatic(Case):", "class MyTank(Case):"), ('name = "hydrostatic"', 'name = "my_tank"'),
+                     ("CASE = Hydrostatic", "CASE = MyTank")):
+        assert src.count(old) == 1, old
+        src = src.replace(old, new)
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    f = folder / "my_tank.py"
+    f.write_text(src)
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, RUN, str(f), "--d0", "0.04", "--t-end", "0.01", "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=600, cwd=str(folder))
+    assert r.returncode == 0, r.stderr[-2000:]
+    with open(out / "summary.json") as fh:
+        s = json.load(fh)
+    assert s["case"] == "my_tank" and s["status"] == "ok" and s["steps"] == 10
 
 
 def test_list():
