@@ -47,11 +47,12 @@ def test_hydrostatic_coarse(tmp_out):
     assert (ke + pe).max() - (ke[0] + pe[0]) < 1e-3 * pe[0]
 
 
-@pytest.mark.xfail(strict=True, reason="known: with the adjoint wall pair (wall_divergence = body) and pair "
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="known: with the adjoint wall pair (wall_divergence = body) and pair "
                    "collisions (collision_distance = 0.8), the configuration of the violent cases, a resting tank "
                    "whose particles get a 0.02 m/s random velocity does not blow up (total energy below its start "
                    "from 0.1 s on) but gains 0.0004 J = 25 % of its initial kinetic energy (0.0016 J) in the first "
-                   "0.033 s, against the 10 % allowed (measured); see README 'Stability checks'")
+                   "0.033 s, against the 10 % allowed (measured); see docs/stability.md")
 def test_perturbed_resting_tank_gains_no_energy(tmp_out):
     """A closed system with only viscous dissipation cannot gain energy: after random particle velocities of
     rms 0.02 m/s the total (kinetic + potential) energy must stay below its initial value plus 10 % of the
@@ -121,7 +122,7 @@ def test_unstable_run_stops_with_reason_and_summary(tmp_out):
 def test_adjoint_wall_pairs_keep_the_resting_column(tmp_out):
     """The adjoint wall pairs (walls in div(v*), pair-closure pressure in the gradient) keep the lattice at rest
     as an exact discrete state: the wall terms of both operators vanish on the resting column, so the bounds
-    are those of the default walls (README "Stability checks"), at d0 = 0.04 over 0.1 s."""
+    are those of the default walls (docs/stability.md), at d0 = 0.04 over 0.1 s."""
     sim = make_sim(Hydrostatic, tmp_out, d0=0.04, t_end=0.1, wall_divergence="body")
     res = sim.run()
     m = res.summary["metrics"]
