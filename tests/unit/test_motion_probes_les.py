@@ -90,7 +90,7 @@ def test_gauge_reads_the_still_water_level(tank):
     p = tank.params
     ps = ProbeSet(tank.ps, tank.grid, tank.cfg.h, p.d0, p.rho0,
                   [Probe("g", (p.L / 2, p.W / 2, 0.0), "elevation", z_range=(0.0, 0.3)),
-                   Probe("u", (p.L / 2, p.W / 2, 0.1), "velocity")], scheme=tank.scheme)
+                   Probe("u", (p.L / 2, p.W / 2, 0.1), "velocity")], walls=tank.scheme.walls)
     row = ps.sample()
     assert ps.columns == ["g", "u_u", "u_v", "u_w"]
     assert row[0] == pytest.approx(p.H, abs=0.25 * p.d0)
@@ -101,7 +101,7 @@ def test_wall_sensor_reads_hydrostatic_pressure_at_the_floor(tank):
     p = tank.params
     ps = ProbeSet(tank.ps, tank.grid, tank.cfg.h, p.d0, p.rho0,
                   [Probe("s", (p.L / 2, p.W / 2, 0.0), "pressure", radius=0.005, normal=(0, 0, -1)),
-                   Probe("wall_side", (0.0, p.W / 2, 0.1), "pressure", normal=(-1, 0, 0))], scheme=tank.scheme)
+                   Probe("wall_side", (0.0, p.W / 2, 0.1), "pressure", normal=(-1, 0, 0))], walls=tank.scheme.walls)
     s, side = ps.sample()
     rg = p.rho0 * p.g
     assert s == pytest.approx(rg * p.H, rel=0.01)
