@@ -3,6 +3,11 @@
 ``init(arch="cpu", precision="f64", threads=None)`` is idempotent for equal settings and refuses to
 re-initialise with different ones (a re-init would silently invalidate every field already built).
 ``float_type()`` gives the Taichi float of the chosen precision; kernels and fields use it.
+
+Taichi's own IR optimisation passes (``advanced_optimization``) are off: on the CPU backend LLVM -O3 does
+the work that matters, and the passes cost four fifths of the compile time. Measured on one thread, cold
+cache: hydrostatic d0 = 0.04 builds and steps in 14 s instead of 75 s, the dam break d0 = 0.02 in 19 s
+instead of 80 s; warm, the dam break's 0.15 s at d0 = 0.02 runs in 12.1 s against 12.7 s (docs/performance.md).
 """
 from __future__ import annotations
 
@@ -40,7 +45,7 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
         return _state
     kwargs = dict(arch=getattr(ti, _ARCHS[arch]), default_fp=ti.f64 if precision == "f64" else ti.f32,
                   default_ip=ti.i32, debug=debug, random_seed=random_seed, log_level=ti.WARN,
-                  offline_cache=True)
+                  offline_cache=True, advanced_optimization=False)
     if threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = int(threads)
     ti.init(**kwargs)

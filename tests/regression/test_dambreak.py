@@ -62,22 +62,22 @@ def test_lost_particles_are_told_apart_by_where_they_left_the_tank(tmp_out):
         x[i] = pos
     sim.ps.x.from_numpy(x)
     sim.scheme.t = 0.01
-    sim._track_exits()
+    sim.exits.track(sim.scheme.t)
     x[c] = (0.3, 0.5 * (sim.case.y0 + y1), 0.25)
     x[d] = (0.3, y1 + 0.02, 0.1)                       # out through the wall ...
     sim.ps.x.from_numpy(x)
     sim.scheme.t = 0.015
-    sim._track_exits()
+    sim.exits.track(sim.scheme.t)
     x[d] = (0.3, 0.5 * (sim.case.y0 + y1), 0.1)        # ... back in ...
     sim.ps.x.from_numpy(x)
     sim.scheme.t = 0.016
-    sim._track_exits()
+    sim.exits.track(sim.scheme.t)
     x[d] = (0.3, y1 + 0.05, p.tank() + 0.05)           # ... and out over the rim: that exit counts
     sim.ps.x.from_numpy(x)
     sim.scheme.t = 0.017
-    sim._track_exits()
+    sim.exits.track(sim.scheme.t)
     cols = sim.ps.to_numpy()
-    rows = {r["pid"]: r for r in sim._exit_rows(cols, sim.ps.n)}
+    rows = {r["pid"]: r for r in sim.exits.rows(cols, sim.ps.n)}
     pid = cols["pid"]
     assert set(rows) == {int(pid[a]), int(pid[b]), int(pid[c]), int(pid[d])}
     assert rows[int(pid[a])]["lost"] and rows[int(pid[b])]["lost"] and not rows[int(pid[c])]["lost"]

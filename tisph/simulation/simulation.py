@@ -28,6 +28,7 @@ from ..errors import StepFailure
 from ..params import ISPHParams, params_to_dict
 from ..schemes import ISPHScheme
 from ..vwm import VirtualWaveMaker, VWMRecorder
+from .exits import ExitTracker
 from .probes import ProbeSet
 
 
@@ -160,8 +161,7 @@ class Simulation:
                                               factory, pr.layers, cfg.rho0, cfg.g))
         self.probe_t = []
         self.probe_rows = []
-        self.exits = {}            # pid -> (t, x, v) where a fluid particle last left scene.fluid_region
-        self._outside = set()      # pids outside the region at the last check
+        self.exits = ExitTracker(self.ps, self.scene.fluid_region)
         self.snapshots = SnapshotWriter(os.path.join(out_dir, "snapshots")) if self.output_every > 0 else None
 
     def _grid_box(self, sc):
@@ -207,55 +207,11 @@ class Simulation:
             row.append(float(self.ps.count(FLUID)))
         e = self.scheme.fluid_energy(self.ps.n)
         row += [float(e[0]), float(e[1])]
-        self._track_exits(fl, x)
+        self.exits.track(self.scheme.t, fl, x)
         for rec in self.recorders:
             rec.record(self.scheme.t, solved=self.scheme.step_count > 0)
         self.probe_t.append(self.scheme.t)
         self.probe_rows.append(np.array(row))
-
-    def _track_exits(self, fl=None, x=None):
-        """Record where each fluid particle leaves the scene's fluid region (checked at every probe sample;
-        a particle that comes back and leaves again is recorded again), so that a case can tell spray over
-        an open rim from fluid pushed through a wall by the last exit of each lost particle."""
-        region = self.scene.fluid_region
-        if region is None:
-            return
-        n = self.ps.n
-        if fl is None:                      # fluid mask and positions, unless the probe sample has them
-            fl = self.ps.kind.to_numpy()[:n] == FLUID
-            x = self.ps.x.to_numpy()[:n][fl]
-        out = ~region(np.nan_to_num(x, nan=1e30))
-        if not out.any():
-            self._outside = set()
-            return
-        pid = self.ps.pid.to_numpy()[:n][fl][out]
-        new = np.array([int(q) not in self._outside for q in pid], dtype=bool)
-        if new.any():
-            v = self.ps.v.to_numpy()[:n][fl][out][new]
-            for q, xq, vq in zip(pid[new], x[out][new], v):
-                self.exits[int(q)] = (float(self.scheme.t), xq.copy(), vq.copy())
-        self._outside = set(int(q) for q in pid)
-
-    def _exit_rows(self, cols, n):
-        """One row per fluid particle that ever left the fluid region: where and when it last did, and
-        whether it is lost at the end (outside the region, or removed from the domain box)."""
-        if self.scene.fluid_region is None:
-            return []
-        fl = cols["kind"][:n] == FLUID
-        xin = np.nan_to_num(cols["x"][:n][fl], nan=1e30)
-        back = set(int(q) for q in cols["pid"][:n][fl][self.scene.fluid_region(xin)])
-        return [{"pid": q, "t": t, "x": xq, "v": vq, "lost": q not in back}
-                for q, (t, xq, vq) in sorted(self.exits.items(), key=lambda kv: kv[1][0])]
-
-    def _write_exits(self, rows):
-        if self.scene.fluid_region is None:
-            return
-        with open(os.path.join(self.out_dir, "exits.csv"), "w") as fh:
-            fh.write("pid,t,x,y,z,vx,vy,vz,lost\n")
-            for r in rows:
-                xq, vq = r["x"], r["v"]
-                fh.write(f"{r['pid']},{r['t']:.6g},{xq[0]:.6g},{xq[1]:.6g},{xq[2]:.6g},"
-                         f"{vq[0]:.6g},{vq[1]:.6g},{vq[2]:.6g},{int(r['lost'])}\n")
 
     def _snapshot(self):
         self.snapshots.write(self.scheme.t, self.ps.to_numpy(), self.ps.n)
@@ -367,7 +323,7 @@ class Simulation:
         phases, setup, loop_wall, loop_steps = loop_phases(sch.timers, getattr(self, "_timers_at_setup", {}), setup,
                                                            wall, sch.step_count)
         fluid = cols["kind"][:n] == FLUID
-        n_lost = self._lost(cols, n, fluid)
+        n_lost = self.exits.n_lost(cols, n)
         summary = {
             "case": self.case.name, "status": status,
             "params": params_to_dict(self.params),
@@ -410,8 +366,8 @@ class Simulation:
         self._write_probes(probe_t, probe_values)
         res = RunResult(self.case, self.params, {k: v[:n] for k, v in cols.items()}, n, probe_t, probe_values,
                         summary, cfg, scheme=sch)
-        res.extra["exits"] = self._exit_rows(cols, n)
-        self._write_exits(res.extra["exits"])
+        res.extra["exits"] = self.exits.rows(cols, n)
+        self.exits.write(self.out_dir, res.extra["exits"])
         try:
             metrics = self.case.metrics(res) if sch.step_count > 0 else {}
             metrics.setdefault("n_lost", int(n_lost))
@@ -423,19 +379,6 @@ class Simulation:
         finally:
             write_summary(os.path.join(self.out_dir, "summary.json"), summary)
         return res
-
-    def _lost(self, cols, n, fluid):
-        from ..kinds import OUT
-        n_out = int((cols["kind"][:n] == OUT).sum())
-        return n_out + self._lost_fluid(cols, n, fluid)
-
-    def _lost_fluid(self, cols, n, fluid):
-        x = cols["x"][:n][fluid]
-        bad = ~np.all(np.isfinite(x), axis=1)
-        region = self.scene.fluid_region
-        if region is not None:
-            bad |= ~region(np.nan_to_num(x, nan=1e30))
-        return int(bad.sum())
 
     def _memory_per_particle(self, n):
         ps_b = self.ps.nbytes_per_particle()
