@@ -201,3 +201,35 @@ def test_released_volume_is_the_level0_flux(top_row, created, dropped):
     assert int((kind == FLUID).sum()) == created and int((kind == GONE).sum()) == dropped
     # the flux diagnostic is the same volume per second
     assert vw.volume_flux == pytest.approx(0.3 * 0.6 * (0.45 if top_row == "fraction" else 0.4), rel=1e-12)
+
+
+def test_over_a_sloping_bed_each_column_starts_at_its_bed_and_releases_the_level0_volume():
+    """Bed rising 0.03 m per line position (0 .. 0.15 m above the origin), level 0.45 m, 0.3 m/s, 20 s: each
+    position's rows start at its bed, no cell lies below it, and the released volume is the Level-0 flux
+    u (level - bed) through the line, within 1 % (one release per position of rounding)."""
+    d0 = 0.1
+    bed = 0.03 * np.arange(6)
+    pl = InflowPlane((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.6, 0.8, d0, bed=bed)
+    s, zl = pl.row_s_z()
+    assert np.allclose(zl.reshape(6, 8)[:, 0], bed + 0.5 * d0)
+    assert pl.zl_range() == (0.0, pytest.approx(0.95))
+    spec = WaveMakerSpec(pl, UniformSource(u=(0.3, 0.0, 0.0), level=0.45))
+    dt, n_steps = 0.01, 2000
+    ps = ParticleSet(VirtualWaveMaker.capacity_bound_for(spec, n_steps * dt, dt) + 100)
+    vw = VirtualWaveMaker(ps, spec, mass=1.0, rho0=1000.0, gravity=(0.0, 0.0, -9.81))
+    vw.start(0.0)
+    for k in range(n_steps):
+        t = k * dt
+        vw.U_np = vw._level0(t + 0.5 * dt)[0]
+        vw.advance(t, dt)
+    released = vw.n_created * d0 ** 3
+    level0 = 0.3 * n_steps * dt * np.sum(0.45 - bed) * d0
+    assert abs(released / level0 - 1.0) < 0.01, (released, level0)
+    n = ps.n
+    kind = ps.kind.to_numpy()[:n]
+    x = ps.x.to_numpy()[:n]
+    is_ = np.clip(np.floor(x[:, 1] / d0).astype(int), 0, 5)       # the line position (e_s = +y for N_f = +x)
+    live = (kind != GONE)
+    assert np.all(x[live, 2] >= bed[is_[live]] + 0.5 * d0 - 1e-12)      # cells and released water above the bed
+    with pytest.raises(ValueError, match="one finite height per line position"):
+        InflowPlane((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.6, 0.8, d0, bed=[0.0, 0.1])

@@ -113,8 +113,9 @@ class Simulation:
         box_lo, box_hi = self._grid_box(sc)
         for spec in specs:                               # the cells and their travel
             pl = spec.plane
+            z_lo, z_hi = pl.zl_range()
             corners = pl.point(np.array([-4.0, 1.0, -4.0, 1.0]) * pl.d0, np.array([0, pl.width, pl.width, 0]),
-                               np.array([0, pl.height, 0, pl.height]))
+                               np.array([z_lo, z_hi, z_lo, z_hi]))
             box_lo = np.minimum(box_lo, corners.min(axis=0))
             box_hi = np.maximum(box_hi, corners.max(axis=0))
         margin = 2.0 * cfg.support

@@ -10,8 +10,15 @@ size ``d0``. Local coordinates of a point x:
     zl = (x - origin) . e_z      above the bottom of the lowest row
 
 Rows are (is, iz), is = 0 .. n_s - 1 along the line, iz = 0 .. n_z - 1 upward, index r = is * n_z + iz;
-a row's centre on the plane is origin + (is + 1/2) d0 e_s + (iz + 1/2) d0 e_z, and its three cells (columns
-c = 0, 1, 2, c = 0 on the water side) are at xi = L_r - (c + 1/2) d0, L_r the row's travel (4.1).
+a row's centre on the plane is origin + (is + 1/2) d0 e_s + (b_is + (iz + 1/2) d0) e_z, and its three cells
+(columns c = 0, 1, 2, c = 0 on the water side) are at xi = L_r - (c + 1/2) d0, L_r the row's travel (4.1).
+
+**Over a varying bed** (``bed``): each line position's column of rows starts at its own bed, b_is above the
+origin (b = 0 everywhere for a flat bed), and ``height`` is the column's height above it. ``bed`` is the
+ground's z at the line positions' centres: n_s values, or a function (x, y) -> z such as
+:meth:`tisph.geometry.Terrain.elevation`. The rows then leave no gap above the ground and none of them lies
+in it, and the wet share of each column is (level - bed) (``WaveMakerSpec.wet_fraction``), so the released
+volume is the Level-0 flux u (eta + depth) through the line.
 """
 from __future__ import annotations
 
@@ -28,6 +35,7 @@ class InflowPlane:
     width: float
     height: float
     d0: float
+    bed: object = None
 
     def __post_init__(self):
         n = np.asarray(self.normal, float)
@@ -44,6 +52,29 @@ class InflowPlane:
         for nm, v, k in (("width", self.width, self.n_s), ("height", self.height, self.n_z)):
             if k < 1 or abs(v - k * self.d0) > 1e-6 * self.d0:
                 raise ValueError(f"InflowPlane: {nm} = {v} must be a whole number of cells of d0 = {self.d0}")
+        self.bed_zl = self._bed_heights(self.bed)
+
+    def _bed_heights(self, bed):
+        """The bed's height above the origin at each line position's centre (n_s,)."""
+        if bed is None:
+            return np.zeros(self.n_s)
+        if callable(bed):
+            c = self.o + ((np.arange(self.n_s) + 0.5) * self.d0)[:, None] * self.e_s
+            z = np.asarray(bed(c[:, 0], c[:, 1]), float).reshape(-1)
+        else:
+            z = np.asarray(bed, float).reshape(-1)
+        if z.shape != (self.n_s,) or not np.all(np.isfinite(z)):
+            raise ValueError(f"InflowPlane: bed must give one finite height per line position ({self.n_s}); got "
+                             f"{z.shape[0]} values" + ("" if np.all(np.isfinite(z)) else " with NaN"))
+        return z - self.o[2]
+
+    @property
+    def flat(self) -> bool:
+        return not np.any(self.bed_zl)
+
+    def zl_range(self):
+        """(lowest, highest) zl of the cell rows over the line: min bed, max bed + height."""
+        return float(self.bed_zl.min()), float(self.bed_zl.max()) + self.height
 
     @property
     def n_rows(self) -> int:
@@ -52,7 +83,7 @@ class InflowPlane:
     def row_s_z(self):
         """(s, zl) of every row centre, row order r = is * n_z + iz."""
         i_s, i_z = np.meshgrid(np.arange(self.n_s), np.arange(self.n_z), indexing="ij")
-        return (i_s.ravel() + 0.5) * self.d0, (i_z.ravel() + 0.5) * self.d0
+        return (i_s.ravel() + 0.5) * self.d0, (i_z.ravel() + 0.5) * self.d0 + self.bed_zl[i_s.ravel()]
 
     def point(self, xi, s, zl):
         """Global coordinates of local (xi, s, zl) (arrays broadcast)."""
@@ -64,9 +95,12 @@ class InflowPlane:
         return d @ self.n_f, d @ self.e_s, d @ self.e_z
 
     def describe(self) -> dict:
-        return {"origin": [float(v) for v in self.o], "normal": [float(v) for v in self.n_f],
-                "width": float(self.width), "height": float(self.height), "d0": float(self.d0),
-                "n_s": self.n_s, "n_z": self.n_z}
+        out = {"origin": [float(v) for v in self.o], "normal": [float(v) for v in self.n_f],
+               "width": float(self.width), "height": float(self.height), "d0": float(self.d0),
+               "n_s": self.n_s, "n_z": self.n_z}
+        if not self.flat:
+            out["bed_above_origin"] = [float(self.bed_zl.min()), float(self.bed_zl.max())]
+        return out
 
     def same_frame(self, other, tol=None) -> bool:
         """True when ``other`` (a plane or a record's plane attributes) lies on the same plane and line."""

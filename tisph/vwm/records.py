@@ -274,6 +274,9 @@ class VWMRecorder:
 
     def __init__(self, path, plane: InflowPlane, sampler_factory, n_layers: int, rho0: float, g: float):
         import h5py
+        if not plane.flat:
+            raise ValueError("a vwm_recorder records on a plane with a flat bed (its level and pressure columns "
+                             "start at the origin's height); give its plane no bed")
         self.plane = plane
         d0 = plane.d0
         s, zl = plane.row_s_z()

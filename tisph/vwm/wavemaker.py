@@ -11,6 +11,7 @@ its travel L_r, moved along the main-flow direction only (4.1):
   enters at the back (column 2); L_r -= d0;
 * **outflow**: when L_r reaches -d0, the back cell wraps to the front (L_r += d0), and every fluid particle
   that has moved into the wave maker (xi < L_r, behind the front face of the cells) is removed;
+* over a varying bed (``InflowPlane.bed``) each line position's rows start at its own bed;
 * only rows below the local Level-0 water level are active: by default (``top_row = "fraction"``) every row
   whose bottom is below it, the part-wet top row releasing the share phi = (level - bottom)/d0 of its full
   cells (the others are dropped), so that the cells hold the whole water column and the released volume is
@@ -80,6 +81,8 @@ class VirtualWaveMaker:
         self.A = ti.Vector.field(3, dtype=f, shape=R)
         self.event = ti.field(dtype=ti.i32, shape=R)
         self.active = ti.field(dtype=ti.i32, shape=R)
+        self.bed = ti.field(dtype=f, shape=pl.n_s)             # each line position's bed above the origin
+        self.bed.from_numpy(pl.bed_zl)
         # 0 appended, 1 emitted, 2 fluid removed, 3 cells removed, 4 fluid removed behind a dry row,
         # 5 front cells dropped (a part-wet top row's releases beyond its wet fraction, top_row = fraction)
         self.counter = ti.field(dtype=ti.i32, shape=6)
@@ -306,7 +309,7 @@ class VirtualWaveMaker:
                 if 0.0 <= s < width and xi < 0.0:
                     zl = rel[2]
                     ns = ti.min(int(ti.floor(s / d0)), ti.static(self.plane.n_s) - 1)
-                    iz = ti.min(ti.max(int(ti.floor(zl / d0)), 0), ti.static(self.plane.n_z) - 1)
+                    iz = ti.min(ti.max(int(ti.floor((zl - self.bed[ns]) / d0)), 0), ti.static(self.plane.n_z) - 1)
                     r = ns * ti.static(self.plane.n_z) + iz
                     lim = -rm_depth
                     if self.active[r] == 1:
