@@ -1,5 +1,5 @@
 """Level-1 region driven by the virtual wave maker from a 3D reference record (thesis 4.3.1.1-4.3.1.3): about
-4 min at defaults (d0 = 0.1 m) on 2 cores, after ``wavemaker_reference`` at the same d0.
+4 min at defaults (d0 = 0.1 m) on 2 cores, after ``wavemaker_reference`` at the same d0 (made first when absent).
 
 The tank of ``wavemaker_reference`` from the wave-maker plane x = 4 m on (no plates): a matrix of cells on
 that plane, driven by the reference's recorded velocity and water level, creates and removes particles.
@@ -11,8 +11,9 @@ particle count (``head_max_rel_dev``, ``count_max_rel_dev``: the largest relativ
 run; counts and heads scaled by (d0 / d0_ref)^3 when the resolutions differ), and the pressure jump
 across the interface (``p_jump_rms``: RMS over time and the five plate lines of the difference
 p(x_w + d0/2) - p(x_w - d0/2) between the coupled run and the reference, over rho0 g h).
-The reference is read from ``runs/wavemaker_reference_<D>`` (``--set reference=DIR`` for another), made by
-``python scripts/run.py wavemaker_reference --d0 D --out runs/wavemaker_reference_<D>``.
+The reference is read from ``runs/wavemaker_reference_<D>`` (``--set reference=DIR`` for another); without
+``reference`` the run makes it there first, or reuses the one there when its parameters are the same
+(:mod:`tisph.chain`).
 Both runs use the violent-flow preset (:class:`tisph.params.ImpactParams`). The wave maker reads the record at
 its first fluid layer (``level0_xi = auto``: +d0/2 in version 2, -d0/2 in version 1) and gives cells to the
 part-wet top row (``top_row = fraction``); a record that holds only the -d0/2 column drives version 2 about
@@ -28,6 +29,7 @@ import numpy as np
 
 from cases import _wavetank as wt
 from tisph.case import Case, CaseError, ImpactParams
+from tisph.chain import Prerequisite
 from tisph.vwm import ISPHRecord, InflowPlane, WaveMakerSpec
 
 WM_CASES = {1: (2, 3), 2: (2, 0), 3: (0, 0)}
@@ -91,9 +93,9 @@ class Params(ImpactParams):
         if self.zoom < 1:
             errs.append("zoom must be >= 1")
         path = self.record_path()
-        if not os.path.isfile(path):
-            errs.append(f"reference record {path} not found: run first `python scripts/run.py wavemaker_reference "
-                        f"--d0 {self.zoom * self.d0:g} --out {self.reference_dir()}` (or give --set reference=DIR)")
+        if self.reference and not os.path.isfile(path):
+            errs.append(f"reference record {path} not found (--set reference=DIR names a wavemaker_reference run "
+                        f"folder; leave it out to have the reference at d0 = {self.zoom * self.d0:g} made first)")
             return errs
         errs += super().validate()
         return errs
@@ -102,6 +104,18 @@ class Params(ImpactParams):
 class VWMCoupling(Case):
     name = "vwm_coupling"
     Params = Params
+
+    def prerequisites(self):
+        """Without ``reference``: the wavemaker_reference run at zoom x d0 (its defaults otherwise, longer when
+        this run is), made into runs/wavemaker_reference_<D> unless an identical one is there."""
+        p = self.params
+        if p.reference:
+            return []
+        from cases.wavemaker_reference import Params as ReferenceParams
+        ref = {"d0": p.zoom * p.d0}
+        if p.t_end > ReferenceParams().t_end:
+            ref["t_end"] = p.t_end
+        return [Prerequisite("wavemaker_reference", p.reference_dir(), ref)]
 
     def build(self):
         p = self.params

@@ -9,9 +9,11 @@ A case is a small class (one module in ``cases/``, or a user's own file passed t
   that bounds everything (neighbour grid) and the region the fluid may occupy (lost-particle check);
 * ``probes(self) -> list[Probe]``: what goes into probes.csv;
 * ``metrics(self, run) -> dict`` and ``plots(self, run, plot_dir)`` after the run (``run`` gives the final
-  particle arrays, the probe series and the summary so far).
+  particle arrays, the probe series and the summary so far);
+* ``prerequisites(self) -> list[tisph.chain.Prerequisite]``: runs whose output this case reads (a Level-0
+  record, a reference run), made first or reused when an identical one exists (:mod:`tisph.chain`).
 
-The call order is: Params -> validate -> build -> Simulation(scene) -> run -> metrics -> plots.
+The call order is: Params -> validate -> prerequisites -> build -> Simulation(scene) -> run -> metrics -> plots.
 """
 from __future__ import annotations
 
@@ -29,7 +31,10 @@ class Case:
     def __init__(self, params):
         self.params = params
 
-    # default no probes / metrics / plots
+    # default no prerequisites / probes / metrics / plots
+    def prerequisites(self):
+        return []
+
     def probes(self):
         return []
 

@@ -139,6 +139,7 @@ def main(argv=None) -> int:
     from .simulation import Simulation
     try:
         case = case_cls(params)
+        _prerequisites(case, args)
         sim = Simulation(case, out, quiet=args.quiet, threads=args.threads)
     except (CaseError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -164,6 +165,15 @@ def main(argv=None) -> int:
     return 0 if s["status"] == "ok" else 1
 
 
+def _prerequisites(case, args):
+    """Make (or reuse) the runs the case reads before building it (tisph.chain)."""
+    pres = case.prerequisites()
+    if pres:
+        from .chain import ensure
+        for pre in pres:
+            ensure(pre, quiet=args.quiet, threads=args.threads)
+
+
 def _run_own_runner(case_cls, params, args, petsc_args) -> int:
     """Cases that bring their runner: ``case_cls.make_simulation(case, out, quiet, threads)`` returns an object
     whose ``run()`` gives a result with ``.summary`` (same output folder contract; no PETSc)."""
@@ -175,7 +185,9 @@ def _run_own_runner(case_cls, params, args, petsc_args) -> int:
     backend.init(arch=args.arch, threads=args.threads)
     out = args.out or os.path.join("runs", f"{case_cls.name}-{datetime.datetime.now():%Y%m%d-%H%M%S}")
     try:
-        sim = case_cls.make_simulation(case_cls(params), out, quiet=args.quiet, threads=args.threads)
+        case = case_cls(params)
+        _prerequisites(case, args)
+        sim = case_cls.make_simulation(case, out, quiet=args.quiet, threads=args.threads)
     except (CaseError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -17,6 +17,15 @@ def params_to_dict(p) -> dict:
     return {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
 
 
+def fingerprint(case_name: str, params) -> str:
+    """A hash of the case name and all its parameters: two runs with the same fingerprint are the same run
+    (summary.json carries it; :mod:`tisph.chain` reuses such a run)."""
+    import hashlib
+    import json
+    text = json.dumps({"case": case_name, "params": params_to_dict(params)}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 @dataclass
 class ISPHParams:
     """Parameters every ISPH case shares (physics, numerics a user tunes, run control)."""

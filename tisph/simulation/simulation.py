@@ -25,7 +25,7 @@ from ..kinds import FLUID, WALL
 from ..neighbors import NeighborGrid, NeighborOverflow, default_max_neighbors
 from ..particles import ParticleSet
 from ..errors import StepFailure
-from ..params import ISPHParams, params_to_dict
+from ..params import ISPHParams, fingerprint, params_to_dict
 from ..schemes import ISPHScheme
 from ..vwm import VirtualWaveMaker, VWMRecorder
 from .exits import ExitTracker
@@ -327,7 +327,7 @@ class Simulation:
         n_lost = self.exits.n_lost(cols, n)
         summary = {
             "case": self.case.name, "status": status,
-            "params": params_to_dict(self.params),
+            "params": params_to_dict(self.params), "fingerprint": fingerprint(self.case.name, self.params),
             "n_fluid": int(fluid.sum()), "n_wall": int((cols["kind"][:n] == WALL).sum()),
             # wall particles standing for parts thinner than d0 (tisph/geometry/band.py)
             "n_wall_thin": int(self.scene.notes.get("n_wall_thin", 0)),

@@ -27,7 +27,7 @@ import taichi as ti
 
 from .. import backend
 from ..errors import CaseError, StepFailure
-from ..params import params_to_dict
+from ..params import fingerprint, params_to_dict
 from ..io import metadata
 from ..io.run_output import loop_phases, write_probes, write_summary
 from .inflow import InflowLineWriter, StaggeredSampler
@@ -354,6 +354,7 @@ class SWESimulation:
         wet0 = (np.asarray(sc.eta) if sc.eta is not None else 0.0) + self.depth > p.eps_dry
         summary = {
             "case": self.case.name, "status": status, "params": params_to_dict(p),
+            "fingerprint": fingerprint(self.case.name, p),
             "model": "swe",
             "grid": {"nx": sc.nx, "ny": sc.ny, "dx": sc.dx, "dy": sc.dy, "x0": sc.x0, "y0": sc.y0,
                      "n_cells": n_cells, "n_wet_initial": int(np.sum(wet0)), "bc": {s: sc.bc.get(s, "wall")
