@@ -41,6 +41,8 @@ class Params(SWEParams):
     runup_radius: float = 0.1    # m
     runup_depth: float = 1.0e-3  # m: a land cell counts as reached when its max flow depth exceeds this
     inflow_line_x: float = 4.0   # an inflow-line record across the bay at this x (m; <= 0: none)
+    inflow_line_y0: float = 0.3  # m, where that line starts (a Level-1 zone's wave maker runs along it)
+    inflow_line_y1: float = 3.1  # m, where it ends
     inflow_d0: float = 0.01      # m, the Level-1 spacing for that record
     data_dir: str = ""
 
@@ -48,6 +50,9 @@ class Params(SWEParams):
         errs = super().validate()
         if self.coarsen < 1:
             errs.append("coarsen must be >= 1")
+        if self.inflow_line_x > 0 and not 0.0 <= self.inflow_line_y0 < self.inflow_line_y1 <= 3.402:
+            errs.append(f"the inflow line's ends y0 = {self.inflow_line_y0:g}, y1 = {self.inflow_line_y1:g} must "
+                        "satisfy 0 <= y0 < y1 <= 3.402 (the basin's width)")
         if self.inflow_kind not in ("level", "inflow"):
             errs.append("inflow_kind must be level or inflow")
         return errs
@@ -97,7 +102,8 @@ class SWEOkushiri(SWECase):
         series = BoundarySeries.from_file(data.path("okushiri_monai", "Benchmark_2_input.txt", self._dd()))
         lines = []
         if p.inflow_line_x > 0:
-            lines.append(InflowLine("x%.3g" % p.inflow_line_x, [(p.inflow_line_x, 0.3), (p.inflow_line_x, 3.1)],
+            lines.append(InflowLine("x%.3g" % p.inflow_line_x, [(p.inflow_line_x, p.inflow_line_y0),
+                                                                    (p.inflow_line_x, p.inflow_line_y1)],
                                     p.inflow_d0))
         return SWEScene(x0=float(b.x[0]), y0=float(b.y[0]), dx=b.dx, dy=b.dy, depth=b.depth,
                         eta=np.zeros_like(b.depth),

@@ -148,6 +148,11 @@ def test_swe_line_source(tmp_path):
     assert np.allclose(src.pressure(1.0, [0.0], [0.3], [0.25]), 1000 * 9.81 * 0.3)
     with pytest.raises(ValueError, match="starts at"):
         SWELineSource(path, pl, z_still=0.5, xy_shift=(0.0, 0.0))
+    # a Level-1 run started at Level-0 time 0.5: its t = 0.5 is the record's t = 1
+    late = SWELineSource(path, pl, z_still=0.5, xy_shift=(-100.0, -50.0), t_start=0.5)
+    assert np.allclose(late.velocity(0.5, s, zl), u) and np.allclose(late.level(0.5, [0.3]), 0.55)
+    with pytest.raises(ValueError, match="outside the record"):
+        SWELineSource(path, pl, z_still=0.5, xy_shift=(-100.0, -50.0), t_start=99.0)
 
 
 def test_capacity_bound_covers_the_releases():

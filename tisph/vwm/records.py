@@ -209,9 +209,12 @@ class SWELineSource(Level0Source):
     """A shallow-water inflow-line record as a wave-maker source.
 
     ``z_still``: the Level-1 height of the Level-0 still-water level (eta = 0); ``xy_shift``: Level-1 x, y =
-    Level-0 x, y + shift. The record's line must start at the plane origin and run along e_s (checked to d0)."""
+    Level-0 x, y + shift; ``t_start``: the Level-0 time at the Level-1 run's t = 0 (a Level-1 zone starts
+    shortly before the wave reaches it). The record's line must start at the plane origin and run along e_s
+    (checked to d0)."""
 
-    def __init__(self, path, plane: InflowPlane, z_still: float, xy_shift=(0.0, 0.0), rho0=1000.0, g=9.81):
+    def __init__(self, path, plane: InflowPlane, z_still: float, xy_shift=(0.0, 0.0), rho0=1000.0, g=9.81,
+                 t_start: float = 0.0):
         from ..swe.inflow import InflowRecord
         self.path = str(path)
         self.rec = InflowRecord(self.path)
@@ -222,6 +225,10 @@ class SWELineSource(Level0Source):
         self.d0 = float(self.rec.attrs.get("spacing", plane.d0))
         self.z_still = float(z_still)
         self.rho0, self.g = float(rho0), float(g)
+        self.t_start = float(t_start)
+        if not self.times[0] - 1e-9 <= self.t_start <= self.times[-1]:
+            raise ValueError(f"{path}: t_start = {self.t_start:g} s lies outside the record's "
+                             f"{self.times[0]:g}..{self.times[-1]:g} s")
         self.has_pressure = True
         pts = self.rec.points + np.asarray(xy_shift, float)[None, :]
         start = pts[0]
@@ -240,7 +247,7 @@ class SWELineSource(Level0Source):
         self._v = self.rec.series("v")
 
     def _at(self, arr, t, s):
-        k0, k1, wt = _time_weights(self.times, t)
+        k0, k1, wt = _time_weights(self.times, t + self.t_start)
         row = (1 - wt) * arr[k0] + wt * arr[k1]
         return np.interp(np.asarray(s, float), self.s, row)
 
@@ -261,7 +268,8 @@ class SWELineSource(Level0Source):
 
     def describe(self):
         return {"kind": "swe_line", "path": self.path, "n_times": int(len(self.times)),
-                "t_range": [float(self.times[0]), float(self.times[-1])], "z_still": self.z_still}
+                "t_range": [float(self.times[0]), float(self.times[-1])], "z_still": self.z_still,
+                "t_start": self.t_start}
 
 
 class VWMRecorder:
