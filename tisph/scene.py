@@ -35,6 +35,9 @@ class Probe:
     kind ``velocity`` (m/s): fluid velocity at ``point`` (columns NAME_u, NAME_v, NAME_w);
     kind ``box``: the fluid particles inside the box from ``point`` to ``box_hi``: their count (NAME_count) and
     total water head sum_i (p_i/(rho0 g) + |v_i|^2/(2 g) + z_i) (NAME_head, m) (thesis 4.6);
+    kind ``runup`` (m): the highest ground under fluid in contact with it (less than 1.5 d0 above it) within
+    horizontal ``radius`` of (point[0], point[1]), NaN while none is there; ``ground`` is the ground's
+    elevation function (x, y) -> z (e.g. ``Terrain.elevation``); the run-up is the column's maximum over time;
     kind ``vwm_recorder``: a Level-0 record for a virtual wave maker on ``plane`` (a tisph.vwm.InflowPlane),
     written to ``vwm_record_NAME.h5`` at every probe time (velocity and water level at the cells; with
     ``layers`` > 0 also the pressure in the cells and ``layers`` transition layers, for version 1).
@@ -49,3 +52,4 @@ class Probe:
     plane: object = None
     layers: int = 0
     layer: str = "top"
+    ground: object = None

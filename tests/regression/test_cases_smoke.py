@@ -38,15 +38,20 @@ ARGS = {
     "wavemaker_reference": ["--d0", REF_D0, "--t-end", "0.06"],          # dt 0.01; record every 0.02 s
     "vwm_coupling": ["--d0", REF_D0, "--t-end", "0.03"],                 # reads the reference (below)
     "vwm_zoom": ["--d0", "0.1", "--t-end", "0.015"],                     # dt 5e-3; the 0.2 record, zoom 2
+    "monai_multilevel": ["--d0", "0.02", "--t-end", "0.003", "--set", "t_start=0.2", "--set", "level0_coarsen=4",
+                         "--set", "probe_every=0.001"],               # Level-0 to 0.203 s, then 3 steps
     "swe_lake_at_rest": ["--t-end", "1.0"],                              # dt 0.25 s
     "swe_plane_beach": ["--set", "dx_over_d=0.05", "--t-end", "0.1"],
     "swe_thacker": ["--set", "dx=0.04", "--t-end", "0.05"],
     "swe_okushiri": ["--set", "coarsen=4", "--t-end", "0.2"],
 }
 NEEDS_REFERENCE = ("vwm_coupling", "vwm_zoom")
+OWN_LEVEL0 = ("monai_multilevel",)        # its Level-0 prerequisite goes to the test's folder, not runs/
 # metrics that are NaN by definition after a few steps: the run-up point's coordinates while no land cell
 # near the observed run-up point has been wetted
 NAN_ALLOWED = {"swe_okushiri": {"runup_at"}}
+# probe columns that are NaN by definition while no fluid is there: a run-up probe before the water reaches it
+NAN_PROBE_PREFIX = {"monai_multilevel": "runup_"}
 MISSING_DATA = ("is missing under", "reference data folder not found")
 
 
@@ -83,6 +88,8 @@ def runs(tmp_path_factory):
                 if rc != 0:
                     pytest.fail(f"the wavemaker_reference run that {case} reads failed: {err[-1500:]}")
                 extra = ["--set", f"reference={ref}"]
+            if case in OWN_LEVEL0:
+                extra = ["--set", f"level0={base / (case + '_level0')}"]
             out = base / case
             rc, err = _run(case, out, extra)
             done[case] = (rc, err, str(out))
@@ -116,5 +123,6 @@ def test_case_runs_a_few_steps(runs, case):
         rows = list(csv.reader(fh))
     assert len(rows) > 2, "probes.csv holds no samples"
     values = np.array([[float(v) for v in r] for r in rows[1:]])
-    bad_cols = [rows[0][j] for j in range(values.shape[1]) if not np.isfinite(values[:, j]).all()]
+    bad_cols = [rows[0][j] for j in range(values.shape[1]) if not np.isfinite(values[:, j]).all()
+                and not rows[0][j].startswith(NAN_PROBE_PREFIX.get(case, "\0"))]
     assert not bad_cols, f"non-finite probe columns: {bad_cols}"

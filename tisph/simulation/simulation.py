@@ -136,7 +136,12 @@ class Simulation:
         probes = case.probes()
         self.box_probes = [pr for pr in probes if pr.kind == "box"]
         rec_probes = [pr for pr in probes if pr.kind == "vwm_recorder"]
-        csv_probes = [pr for pr in probes if pr.kind not in ("box", "vwm_recorder")]
+        self.runup_probes = [pr for pr in probes if pr.kind == "runup"]
+        csv_probes = [pr for pr in probes if pr.kind not in ("box", "vwm_recorder", "runup")]
+        for pr in self.runup_probes:
+            if not callable(pr.ground) or not pr.radius > 0:
+                raise ValueError(f"probe {pr.name}: a runup probe needs its ground elevation function and a "
+                                 "radius > 0")
         for pr in self.box_probes:
             if pr.box_hi is None or not np.all(np.asarray(pr.box_hi, float) > np.asarray(pr.point, float)):
                 raise ValueError(f"probe {pr.name}: a box probe needs box_hi above point in x, y and z")
@@ -144,6 +149,7 @@ class Simulation:
         self.probe_names = list(self.probe_set.columns)
         for pr in self.box_probes:
             self.probe_names += [f"{pr.name}_count", f"{pr.name}_head", f"{pr.name}_volume", f"{pr.name}_head_v"]
+        self.probe_names += [pr.name for pr in self.runup_probes]
         for k, vwm in enumerate(self.vwm):
             self.probe_names += [c if k == 0 else f"{c}_{k}" for c in vwm.columns()]
         if self.vwm:
@@ -189,7 +195,7 @@ class Simulation:
         row = list(self.probe_set.sample())
         n = self.ps.n
         fl = x = None
-        if self.box_probes or self.scene.fluid_region is not None:      # one transfer for both uses
+        if self.box_probes or self.runup_probes or self.scene.fluid_region is not None:   # one transfer
             fl = self.ps.kind.to_numpy()[:n] == FLUID
             x = self.ps.x.to_numpy()[:n][fl]
         if self.box_probes:
@@ -202,6 +208,11 @@ class Simulation:
                 inside = np.all((x >= lo) & (x < hi), axis=1)
                 w = box_share(x, lo, hi, self.cfg.d0)
                 row += [float(inside.sum()), float(head[inside].sum()), float(w.sum()), float(w @ head)]
+        for pr in self.runup_probes:
+            near = np.hypot(x[:, 0] - pr.point[0], x[:, 1] - pr.point[1]) <= pr.radius
+            zg = np.asarray(pr.ground(x[near, 0], x[near, 1]), float)
+            wet = zg[x[near, 2] - zg < 1.5 * self.cfg.d0]
+            row.append(float(wet.max()) if len(wet) else float("nan"))
         for vwm in self.vwm:
             row += vwm.row()
         if self.vwm:
