@@ -156,8 +156,7 @@ class MonaiMultilevel(Case):
         tl = run.probe_t + t0                              # Level-0 (lab) time
         try:
             t_lab, lab = read_lab_gauges(data.path("okushiri_monai", "output_ch5-7-9_anuga.txt", self._dd()))
-            with open(data.path("okushiri_monai", "OBS_RUNUP.txt", self._dd())):
-                pass
+            obs_path = data.path("okushiri_monai", "OBS_RUNUP.txt", self._dd())
         except data.DataError as exc:
             out["reference_data"] = str(exc)
             return out
@@ -169,7 +168,6 @@ class MonaiMultilevel(Case):
             out[f"{name}_peak_rel_error"] = abs(ps - pl) / abs(pl)
             out[f"{name}_peak_t_error"] = abs(ts - tpl)
             out[f"{name}_peak_m"] = ps
-        obs_path = data.path("okushiri_monai", "OBS_RUNUP.txt", self._dd())
         for k, xy in RUNUP_POINTS.items():
             obs = float(np.mean(read_observed_runup(obs_path, xy)))
             col = run.probe_values[f"runup_{k}"]
