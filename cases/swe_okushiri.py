@@ -24,6 +24,7 @@ from tisph import data
 from tisph.case import Probe
 from tisph.swe.bathymetry import read as read_bathymetry
 from tisph.swe.case import InflowLine, SWECase, SWEParams, SWEScene
+from tisph.swe.inflow import parse_polyline
 from tisph.swe.sources import BoundarySeries
 
 GAUGES = {"ch5": (4.521, 1.196), "ch7": (4.521, 1.696), "ch9": (4.521, 2.196)}
@@ -40,9 +41,7 @@ class Params(SWEParams):
     probe_every: float = 0.05    # s, the lab's sampling
     runup_radius: float = 0.1    # m
     runup_depth: float = 1.0e-3  # m: a land cell counts as reached when its max flow depth exceeds this
-    inflow_line_x: float = 4.0   # an inflow-line record across the bay at this x (m; <= 0: none)
-    inflow_line_y0: float = 0.3  # m, where that line starts (a Level-1 zone's wave maker runs along it)
-    inflow_line_y1: float = 3.1  # m, where it ends
+    inflow_line: str = "4.0,0.3 4.0,3.1"  # the inflow-line record's polyline "x,y x,y ..." (m; "": none)
     inflow_d0: float = 0.01      # m, the Level-1 spacing for that record
     data_dir: str = ""
 
@@ -50,9 +49,12 @@ class Params(SWEParams):
         errs = super().validate()
         if self.coarsen < 1:
             errs.append("coarsen must be >= 1")
-        if self.inflow_line_x > 0 and not 0.0 <= self.inflow_line_y0 < self.inflow_line_y1 <= 3.402:
-            errs.append(f"the inflow line's ends y0 = {self.inflow_line_y0:g}, y1 = {self.inflow_line_y1:g} must "
-                        "satisfy 0 <= y0 < y1 <= 3.402 (the basin's width)")
+        try:
+            v = parse_polyline(self.inflow_line) if self.inflow_line.strip() else []
+            if any(not (0.0 <= x <= 5.488 and 0.0 <= y <= 3.402) for x, y in v):
+                errs.append(f"the inflow line {self.inflow_line!r} leaves the basin (0-5.488 m x 0-3.402 m)")
+        except ValueError as exc:
+            errs.append(str(exc))
         if self.inflow_kind not in ("level", "inflow"):
             errs.append("inflow_kind must be level or inflow")
         return errs
@@ -101,10 +103,8 @@ class SWEOkushiri(SWECase):
                             z_positive="up", coarsen=p.coarsen)
         series = BoundarySeries.from_file(data.path("okushiri_monai", "Benchmark_2_input.txt", self._dd()))
         lines = []
-        if p.inflow_line_x > 0:
-            lines.append(InflowLine("x%.3g" % p.inflow_line_x, [(p.inflow_line_x, p.inflow_line_y0),
-                                                                    (p.inflow_line_x, p.inflow_line_y1)],
-                                    p.inflow_d0))
+        if p.inflow_line.strip():
+            lines.append(InflowLine("line", parse_polyline(p.inflow_line), p.inflow_d0))
         return SWEScene(x0=float(b.x[0]), y0=float(b.y[0]), dx=b.dx, dy=b.dy, depth=b.depth,
                         eta=np.zeros_like(b.depth),
                         bc={"left": p.inflow_kind, "right": "wall", "bottom": "wall", "top": "wall"},

@@ -139,6 +139,7 @@ def main(argv=None) -> int:
     from .simulation import Simulation
     try:
         case = case_cls(params)
+        case.run_dir = out
         _prerequisites(case, args)
         sim = Simulation(case, out, quiet=args.quiet, threads=args.threads)
     except (CaseError, ValueError) as exc:
@@ -186,6 +187,7 @@ def _run_own_runner(case_cls, params, args, petsc_args) -> int:
     out = args.out or os.path.join("runs", f"{case_cls.name}-{datetime.datetime.now():%Y%m%d-%H%M%S}")
     try:
         case = case_cls(params)
+        case.run_dir = out
         _prerequisites(case, args)
         sim = case_cls.make_simulation(case, out, quiet=args.quiet, threads=args.threads)
     except (CaseError, ValueError) as exc:

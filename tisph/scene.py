@@ -21,6 +21,7 @@ class Scene:
     bodies: list = field(default_factory=list)   # tisph.motion.Body (prescribed translations)
     wavemaker: object = None            # tisph.vwm.WaveMakerSpec (or a list): virtual wave makers (chapter 4)
     fluid_v: np.ndarray | None = None   # initial fluid velocity (N, 3) or (3,); None: at rest
+    surfaces: dict = field(default_factory=dict)  # name -> (V (n, 3), F (m, 3)): surface_NAME.vtu for ParaView
     notes: dict = field(default_factory=dict)
 
 
@@ -38,6 +39,9 @@ class Probe:
     kind ``runup`` (m): the highest ground under fluid in contact with it (less than 1.5 d0 above it) within
     horizontal ``radius`` of (point[0], point[1]), NaN while none is there; ``ground`` is the ground's
     elevation function (x, y) -> z (e.g. ``Terrain.elevation``); the run-up is the column's maximum over time;
+    kind ``inundation``: a map on d0 cells of the box from ``point`` to ``box_hi`` (x, y) over ``ground``: the
+    largest water depth and the first wet time of each cell, in ``inundation_NAME.npz``
+    (:mod:`tisph.simulation.ground`);
     kind ``vwm_recorder``: a Level-0 record for a virtual wave maker on ``plane`` (a tisph.vwm.InflowPlane),
     written to ``vwm_record_NAME.h5`` at every probe time (velocity and water level at the cells; with
     ``layers`` > 0 also the pressure in the cells and ``layers`` transition layers, for version 1).

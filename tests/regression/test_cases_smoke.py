@@ -46,7 +46,6 @@ ARGS = {
     "swe_okushiri": ["--set", "coarsen=4", "--t-end", "0.2"],
 }
 NEEDS_REFERENCE = ("vwm_coupling", "vwm_zoom")
-OWN_LEVEL0 = ("monai_multilevel",)        # its Level-0 prerequisite goes to the test's folder, not runs/
 # metrics that are NaN by definition after a few steps: the run-up point's coordinates while no land cell
 # near the observed run-up point has been wetted
 NAN_ALLOWED = {"swe_okushiri": {"runup_at"}}
@@ -88,8 +87,6 @@ def runs(tmp_path_factory):
                 if rc != 0:
                     pytest.fail(f"the wavemaker_reference run that {case} reads failed: {err[-1500:]}")
                 extra = ["--set", f"reference={ref}"]
-            if case in OWN_LEVEL0:
-                extra = ["--set", f"level0={base / (case + '_level0')}"]
             out = base / case
             rc, err = _run(case, out, extra)
             done[case] = (rc, err, str(out))

@@ -111,7 +111,7 @@ def test_okushiri_coarse_with_snapshots_and_record(tmp_out):
     assert [float(g.find("Time").get("Value")) for g in grids] == pytest.approx([0, 5, 10, 15, 20])
     assert grids[0].find("Topology").get("Dimensions") == "122 197"
     from tisph.swe.inflow import InflowRecord
-    with InflowRecord.open(os.path.join(tmp_out, "inflow_x4.h5")) as r:
+    with InflowRecord.open(os.path.join(tmp_out, "inflow_line.h5")) as r:
         assert len(r.times) == 41 and np.max(np.diff(r.s)) <= 0.01 + 1e-12
         assert np.all(r.depth > 0)
         assert r.at(17.0)["eta"].max() > 0.01       # the main wave crosses x = 4 m near t = 16-17 s

@@ -85,3 +85,16 @@ def test_bad_inputs_are_one_sentence():
     with pytest.raises(GeometryError, match="no value"):
         Terrain(g, (0.0, 1.0, 0.0, 0.8), d0=0.02)
     Terrain(g, (0.3, 1.0, 0.0, 0.8), d0=0.02)                          # the hole cropped out: fine
+
+
+def test_inside_test_agrees_with_the_winding_number_of_the_closed_block():
+    """The heightfield's inside test (under the ground, above the base, within the crop) gives the sign the
+    mesh's generalised winding number gives, at points near the ground, the sides and the base."""
+    from tisph.geometry.mesh import Mesh
+    t = Terrain(_grid(lambda X, Y: 0.1 * np.sin(6 * X) * np.cos(5 * Y)), (0.1, 0.9, 0.1, 0.7), d0=0.02)
+    rng = np.random.default_rng(3)
+    p = rng.uniform((0.0, 0.0, t.base - 0.05), (1.0, 0.8, 0.15), size=(3000, 3))
+    wn = Mesh._winding(t, p) > 0.5
+    assert np.array_equal(t._winding(p) > 0.5, wn)
+    V, F = t.surface()
+    assert len(F) == 2 * (len(t.x) - 1) * (len(t.y) - 1) and np.allclose(V[:, 2], t.z.ravel())

@@ -146,13 +146,44 @@ def test_swe_line_source(tmp_path):
     assert np.allclose(u, [0.3, 0.05, 0.0])                  # depth-uniform, linear in time
     assert np.allclose(src.level(1.0, [0.3]), 0.55)
     assert np.allclose(src.pressure(1.0, [0.0], [0.3], [0.25]), 1000 * 9.81 * 0.3)
-    with pytest.raises(ValueError, match="starts at"):
+    with pytest.raises(ValueError, match="does not run along"):
         SWELineSource(path, pl, z_still=0.5, xy_shift=(0.0, 0.0))
     # a Level-1 run started at Level-0 time 0.5: its t = 0.5 is the record's t = 1
     late = SWELineSource(path, pl, z_still=0.5, xy_shift=(-100.0, -50.0), t_start=0.5)
     assert np.allclose(late.velocity(0.5, s, zl), u) and np.allclose(late.level(0.5, [0.3]), 0.55)
     with pytest.raises(ValueError, match="outside the record"):
         SWELineSource(path, pl, z_still=0.5, xy_shift=(-100.0, -50.0), t_start=99.0)
+
+
+def test_a_polyline_record_drives_one_wave_maker_per_segment(tmp_path):
+    """An L-shaped inflow line (up x = 0, then along y = 0.4): each segment's plane has the fluid on its right
+    and its source reads that segment's points only."""
+    from tisph.swe import inflow
+    verts = [(0.0, 0.0), (0.0, 0.4), (0.3, 0.4)]
+    pts, s, nrm = inflow.resample_polyline(verts, 0.05)
+    path = str(tmp_path / "inflow_line.h5")
+    eta = np.where(pts[:, 1] < 0.4 - 1e-9, 0.01, 0.02)          # 1 cm on the first segment, 2 cm on the second
+    eta[np.isclose(pts[:, 1], 0.4) & np.isclose(pts[:, 0], 0.0)] = 0.015
+    with h5py.File(path, "w") as f:
+        f.attrs.update(dict(format=inflow.FORMAT, version=inflow.VERSION, name="line", d0=0.05, spacing=0.05,
+                            g=9.81))
+        f["polyline"], f["points"], f["s"], f["normal"] = np.array(verts), pts, s, nrm
+        f["depth"] = np.full(len(s), 0.2)
+        f["t"] = np.array([0.0, 1.0])
+        for k, val in (("eta", eta), ("u", 0.1 + 0 * eta), ("v", 0 * eta)):
+            f[k] = np.array([val, val])
+        f["D"] = 0.2 + f["eta"][:]
+    a, b = InflowPlane.along_polyline(verts, 0.3, 0.05, z=-0.2)
+    assert np.allclose(a.n_f, [1, 0, 0]) and np.allclose(b.n_f, [0, -1, 0])     # the fluid on the right
+    assert np.allclose(a.o, [0, 0, -0.2]) and np.allclose(b.o, [0, 0.4, -0.2]) and b.width == pytest.approx(0.3)
+    sa, sb = (SWELineSource(path, pl, z_still=0.0) for pl in (a, b))
+    assert np.allclose(sa.level(0.5, [0.025, 0.2, 0.325]), 0.2 + 0.01)
+    assert np.allclose(sb.level(0.5, [0.075, 0.15, 0.275]), 0.2 + 0.02)
+    assert np.allclose(sb.velocity(0.5, [0.1], [0.0])[0, :2], [0.1, 0.0])
+    with pytest.raises(ValueError, match="runs against"):           # the fluid on the line's left
+        SWELineSource(path, InflowPlane((0.3, 0.4, 0.0), (0.0, 1.0, 0.0), 0.3, 0.3, 0.05), z_still=0.0)
+    with pytest.raises(ValueError, match="at least two"):
+        InflowPlane.along_polyline([(0.0, 0.0)], 0.3, 0.05)
 
 
 def test_capacity_bound_covers_the_releases():

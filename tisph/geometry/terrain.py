@@ -110,6 +110,22 @@ class Terrain(Mesh):
                     coarsen=coarsen)
         return cls(grid, crop, d0, **kw)
 
+    def surface(self):
+        """(V, F) of the ground surface alone (the block's top), e.g. for ``Scene.surfaces``."""
+        nx, ny = len(self.x), len(self.y)
+        X, Y = np.meshgrid(self.x, self.y, indexing="ij")
+        V = np.column_stack([X.ravel(), Y.ravel(), self.z.ravel()])
+        return V, self.F[: 2 * (nx - 1) * (ny - 1)]
+
+    def _winding(self, q):
+        """Inside the block (1) or not (0): under the ground, above the base, within the crop. Exact for the
+        heightfield and about a hundred times cheaper than the mesh's generalised winding number."""
+        q = np.asarray(q, float)
+        inside = ((q[:, 0] >= self.x[0]) & (q[:, 0] <= self.x[-1]) & (q[:, 1] >= self.y[0])
+                  & (q[:, 1] <= self.y[-1]) & (q[:, 2] > self.base))
+        inside &= q[:, 2] < self.elevation(q[:, 0], q[:, 1])
+        return inside.astype(float)
+
     def elevation(self, px, py):
         """Ground elevation at points (px, py), on the same two triangles per cell as the solid."""
         px = np.asarray(px, float)

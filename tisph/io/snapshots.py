@@ -39,3 +39,8 @@ class SnapshotWriter:
         lines += ["  </Collection>", "</VTKFile>", ""]
         with open(os.path.join(self.folder, "particles.pvd"), "w") as fh:
             fh.write("\n".join(lines))
+
+
+def write_surface(path, V, F):
+    """A triangle surface (a terrain, a solid's boundary) as a VTU file, to show with the particles."""
+    meshio.Mesh(points=np.asarray(V, float), cells=[("triangle", np.asarray(F, np.int64))]).write(path, binary=True)

@@ -31,7 +31,8 @@ from ..kernels import cubic_w
 from ..kinds import FLUID, VWM, WALL
 from ..sph.density import surface_height  # noqa: F401  (probes read levels with it)
 
-KINDS = ("pressure", "elevation", "velocity")
+KINDS = ("pressure", "elevation", "velocity")      # sampled here; the others elsewhere in the simulation
+ALL_KINDS = KINDS + ("box", "runup", "inundation", "vwm_recorder")
 
 
 def disk_points(center, normal, radius, n=19):
@@ -64,7 +65,7 @@ class ProbeSet:
         start = 0
         for pr in self.probes:
             if pr.kind not in KINDS:
-                raise ValueError(f"probe {pr.name}: unknown kind {pr.kind!r} (valid: {', '.join(KINDS)})")
+                raise ValueError(f"probe {pr.name}: unknown kind {pr.kind!r} (valid: {', '.join(ALL_KINDS)})")
             if pr.kind == "pressure":
                 if pr.radius > 0 and pr.normal is None:
                     raise ValueError(f"probe {pr.name}: a disk sensor needs its normal")

@@ -19,7 +19,7 @@ import numpy as np
 from .. import backend
 from ..io import metadata
 from ..io.run_output import loop_phases, write_probes, write_summary
-from ..io.snapshots import SnapshotWriter
+from ..io.snapshots import SnapshotWriter, write_surface
 from ..kernels import lattice_kernel_sum
 from ..kinds import FLUID, WALL
 from ..neighbors import NeighborGrid, NeighborOverflow, default_max_neighbors
@@ -29,6 +29,7 @@ from ..params import ISPHParams, fingerprint, params_to_dict
 from ..schemes import ISPHScheme
 from ..vwm import VirtualWaveMaker, VWMRecorder
 from .exits import ExitTracker
+from .ground import GroundProbes
 from .probes import ProbeSet
 
 
@@ -136,12 +137,8 @@ class Simulation:
         probes = case.probes()
         self.box_probes = [pr for pr in probes if pr.kind == "box"]
         rec_probes = [pr for pr in probes if pr.kind == "vwm_recorder"]
-        self.runup_probes = [pr for pr in probes if pr.kind == "runup"]
-        csv_probes = [pr for pr in probes if pr.kind not in ("box", "vwm_recorder", "runup")]
-        for pr in self.runup_probes:
-            if not callable(pr.ground) or not pr.radius > 0:
-                raise ValueError(f"probe {pr.name}: a runup probe needs its ground elevation function and a "
-                                 "radius > 0")
+        self.ground = GroundProbes(probes, cfg.d0)
+        csv_probes = [pr for pr in probes if pr.kind not in ("box", "vwm_recorder", "runup", "inundation")]
         for pr in self.box_probes:
             if pr.box_hi is None or not np.all(np.asarray(pr.box_hi, float) > np.asarray(pr.point, float)):
                 raise ValueError(f"probe {pr.name}: a box probe needs box_hi above point in x, y and z")
@@ -149,7 +146,7 @@ class Simulation:
         self.probe_names = list(self.probe_set.columns)
         for pr in self.box_probes:
             self.probe_names += [f"{pr.name}_count", f"{pr.name}_head", f"{pr.name}_volume", f"{pr.name}_head_v"]
-        self.probe_names += [pr.name for pr in self.runup_probes]
+        self.probe_names += self.ground.names()
         for k, vwm in enumerate(self.vwm):
             self.probe_names += [c if k == 0 else f"{c}_{k}" for c in vwm.columns()]
         if self.vwm:
@@ -195,7 +192,7 @@ class Simulation:
         row = list(self.probe_set.sample())
         n = self.ps.n
         fl = x = None
-        if self.box_probes or self.runup_probes or self.scene.fluid_region is not None:   # one transfer
+        if self.box_probes or self.ground or self.scene.fluid_region is not None:   # one transfer
             fl = self.ps.kind.to_numpy()[:n] == FLUID
             x = self.ps.x.to_numpy()[:n][fl]
         if self.box_probes:
@@ -208,11 +205,8 @@ class Simulation:
                 inside = np.all((x >= lo) & (x < hi), axis=1)
                 w = box_share(x, lo, hi, self.cfg.d0)
                 row += [float(inside.sum()), float(head[inside].sum()), float(w.sum()), float(w @ head)]
-        for pr in self.runup_probes:
-            near = np.hypot(x[:, 0] - pr.point[0], x[:, 1] - pr.point[1]) <= pr.radius
-            zg = np.asarray(pr.ground(x[near, 0], x[near, 1]), float)
-            wet = zg[x[near, 2] - zg < 1.5 * self.cfg.d0]
-            row.append(float(wet.max()) if len(wet) else float("nan"))
+        if self.ground:
+            row += self.ground.sample(self.scheme.t, x)
         for vwm in self.vwm:
             row += vwm.row()
         if self.vwm:
@@ -248,6 +242,8 @@ class Simulation:
     # ---------------------------------------------------------------- main loop
     def run(self) -> RunResult:
         os.makedirs(self.out_dir, exist_ok=True)
+        for name, (V, F) in self.scene.surfaces.items():
+            write_surface(os.path.join(self.out_dir, f"surface_{name}.vtu"), V, F)
         cfg = self.cfg
         sch = self.scheme
         status, reason = "ok", None
@@ -379,6 +375,7 @@ class Simulation:
         res = RunResult(self.case, self.params, {k: v[:n] for k, v in cols.items()}, n, probe_t, probe_values,
                         summary, cfg, scheme=sch)
         res.extra["exits"] = self.exits.rows(cols, n)
+        res.extra["maps"] = self.ground.write(self.out_dir)
         self.exits.write(self.out_dir, res.extra["exits"])
         try:
             metrics = self.case.metrics(res) if sch.step_count > 0 else {}

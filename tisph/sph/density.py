@@ -5,7 +5,8 @@ included; fluid, cells and wet wall particles) is a Dirichlet row of the PPE. Dr
 water line) do not count: counting them, as a literal reading of 3.1.1 does, makes the top fluid particles
 next to a wall interior rows, and the level-0 closure then extrapolates hydrostatic pressure into the dry
 wall (twice the correct pressure in the corner particles, 0.5 % error in the whole column at d0 = 0.02).
-A particle with no fluid neighbour (a droplet against a wall) has an empty PPE row: Dirichlet as well.
+A particle with fewer than ``N_FLUID_MIN`` fluid neighbours (a droplet against a wall, a film thinner than
+d0 among wall and wave-maker particles) is Dirichlet as well: its PPE rows would have no Dirichlet neighbour.
 
 Free-surface value: p = 0 at surface-particle *centres* puts the free surface d0/2 too low and costs
 rho0 g d0/2 everywhere below. The Dirichlet value is the one the momentum equation gives a distance delta =
@@ -21,6 +22,11 @@ import taichi as ti
 from .. import backend
 from ..kernels import cubic_dwdr, cubic_w
 from ..kinds import FLUID, WALL
+
+# fewer fluid neighbours than half the 16 of a particle in a tank's corner: a pocket among wall and wave-maker
+# particles, whose PPE rows have no Dirichlet neighbour (its pressure is undetermined; it ran away to -50 kPa
+# in 1 cm of water beside a wave maker in outflow); such particles are surface rows
+N_FLUID_MIN = 8
 
 
 @ti.data_oriented
@@ -61,7 +67,7 @@ class DensityAndSurface:
             self.ps.rho[i] = rho
             if self.ps.kind[i] == FLUID:
                 surf = 0
-                if count < self.n_fs or nfl == 0:
+                if count < self.n_fs or nfl < N_FLUID_MIN:
                     surf = 1
                 self.ps.surface[i] = surf
                 if ti.static(self.shifting.on):

@@ -37,6 +37,17 @@ FORMAT = "tisph-inflow-line"
 VERSION = 1
 
 
+def parse_polyline(text: str):
+    """The vertices of a polyline written "x,y x,y ..." (m), as a list of (x, y)."""
+    try:
+        v = [tuple(float(c) for c in pt.split(",")) for pt in text.split()]
+    except ValueError:
+        v = []
+    if len(v) < 2 or any(len(pt) != 2 for pt in v):
+        raise ValueError(f"an inflow line is written \"x,y x,y ...\" with at least two vertices (got {text!r})")
+    return v
+
+
 def resample_polyline(vertices, d0: float):
     """Points along a polyline spaced at most ``d0`` (each segment split evenly, vertices kept).
 

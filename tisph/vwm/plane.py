@@ -68,6 +68,26 @@ class InflowPlane:
                              f"{z.shape[0]} values" + ("" if np.all(np.isfinite(z)) else " with NaN"))
         return z - self.o[2]
 
+    @classmethod
+    def along_polyline(cls, vertices, height, d0, z=0.0, bed=None):
+        """One plane per segment of the polyline ``vertices`` ((x, y), m) at height ``z``: the Level-1 fluid
+        lies to the right of the direction of travel (each plane's normal), each segment a whole number of d0
+        long. Several wave makers on these planes make one inflow line that turns corners; where two planes
+        meet at a convex corner of the fluid region the scene closes the gap behind them with a wall."""
+        v = np.asarray(vertices, float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 2:
+            raise ValueError("InflowPlane.along_polyline: the line needs at least two (x, y) vertices")
+        planes = []
+        for a, b in zip(v[:-1], v[1:]):
+            seg = b - a
+            length = float(np.hypot(*seg))
+            if length == 0:
+                raise ValueError("InflowPlane.along_polyline: two equal consecutive vertices")
+            t = seg / length
+            planes.append(cls((float(a[0]), float(a[1]), float(z)), (float(t[1]), float(-t[0]), 0.0), length,
+                              height, d0, bed=bed))
+        return planes
+
     @property
     def flat(self) -> bool:
         return not np.any(self.bed_zl)

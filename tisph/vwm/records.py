@@ -210,8 +210,9 @@ class SWELineSource(Level0Source):
 
     ``z_still``: the Level-1 height of the Level-0 still-water level (eta = 0); ``xy_shift``: Level-1 x, y =
     Level-0 x, y + shift; ``t_start``: the Level-0 time at the Level-1 run's t = 0 (a Level-1 zone starts
-    shortly before the wave reaches it). The record's line must start at the plane origin and run along e_s
-    (checked to d0)."""
+    shortly before the wave reaches it). The record's line (a straight line or a polyline) must run along the
+    plane's line, from its origin along e_s for its width (to d0/1000): a polyline drives one wave maker
+    per segment (:meth:`tisph.vwm.InflowPlane.along_polyline`)."""
 
     def __init__(self, path, plane: InflowPlane, z_still: float, xy_shift=(0.0, 0.0), rho0=1000.0, g=9.81,
                  t_start: float = 0.0):
@@ -231,20 +232,23 @@ class SWELineSource(Level0Source):
                              f"{self.times[0]:g}..{self.times[-1]:g} s")
         self.has_pressure = True
         pts = self.rec.points + np.asarray(xy_shift, float)[None, :]
-        start = pts[0]
-        tol = plane.d0
-        if np.linalg.norm(start - plane.o[:2]) > tol:
-            raise ValueError(f"{path}: the inflow line starts at {start.tolist()} (Level-1 frame), not at the "
-                             f"wave maker's origin {plane.o[:2].tolist()}")
-        along = (pts - start) @ plane.e_s[:2]
-        off = np.abs((pts - start) @ plane.n_f[:2])
-        if off.max() > tol or along[-1] < plane.width - tol:
-            raise ValueError(f"{path}: the inflow line is not the straight line of the wave maker (width "
-                             f"{plane.width} m along {plane.e_s[:2].tolist()})")
-        self.s = along
-        self._eta = self.rec.series("eta")
-        self._u = self.rec.series("u")
-        self._v = self.rec.series("v")
+        tol = 1e-3 * plane.d0
+        # the record's line may be a polyline: this wave maker reads the points on its own straight segment
+        along = (pts - plane.o[:2]) @ plane.e_s[:2]
+        off = np.abs((pts - plane.o[:2]) @ plane.n_f[:2])
+        on = np.flatnonzero((off <= tol) & (along >= -tol) & (along <= plane.width + tol))
+        if len(on) < 2 or along[on].min() > tol or along[on].max() < plane.width - tol:
+            raise ValueError(f"{path}: the inflow line does not run along the wave maker's line (from "
+                             f"{plane.o[:2].tolist()}, {plane.width:g} m along {plane.e_s[:2].tolist()})")
+        on = np.arange(on.min(), on.max() + 1)
+        if np.any(np.diff(along[on]) <= 0):
+            raise ValueError(f"{path}: the inflow line runs against the wave maker's line direction "
+                             f"{plane.e_s[:2].tolist()} (the Level-1 fluid lies to the right of the line)")
+        self.cols = on
+        self.s = along[on]
+        self._eta = self.rec.series("eta")[:, on]
+        self._u = self.rec.series("u")[:, on]
+        self._v = self.rec.series("v")[:, on]
 
     def _at(self, arr, t, s):
         k0, k1, wt = _time_weights(self.times, t + self.t_start)
