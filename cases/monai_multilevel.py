@@ -35,10 +35,10 @@ class Params(MultiLevelParams):
     d0: float = 0.02
     t_end: float = 8.0              # s of Level-1 time
     t_start: float = 13.0           # s: the wave reaches x = 4.2 m at ~14 s
-    zone_x0: float = 4.2            # m: the inflow line
-    zone_x1: float = 5.44           # m: the landward wall, above the run-up
-    zone_y0: float = 1.30
-    zone_y1: float = 2.60
+    zone_x0: float = 4.2            # m: the inflow line; the zone's sides are whole numbers of d0 = 0.02,
+    zone_x1: float = 5.40           # 0.015, 0.01 and 0.005 (the landward wall, above the run-up)
+    zone_y0: float = 1.32
+    zone_y1: float = 2.58
     level0_coarsen: int = 1         # the Level-0 grid: every k-th node of the 0.014 m grid
     data_dir: str = ""
 

@@ -12,6 +12,11 @@ markdown table) and ``speed_vs_error.png`` (the chosen error metric against wall
 variant and tolerance). Default variant: ``cg_jacobi: -options_file solvers/cg_jacobi.opts``.
 ``--resume`` keeps the runs of an earlier (interrupted) sweep in the same ``--out`` whose summary.json was
 written by the same command line (stored as ``command.txt`` next to it) and runs only the missing ones.
+
+A multi-level case (:mod:`tisph.multilevel`): its wall time is the chain's (Level-0 + Level-1), and
+``--level0-set coarsen=1 coarsen=2 ...`` also runs its Level-0 case alone once per setting and puts the same
+figures of Level-0 alone (its ``level0_`` metrics, at the same points over the same window) on the same plot:
+which model the scene needs, and what the 3D level costs.
 """
 import argparse
 import csv
@@ -37,6 +42,8 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--metric", help="error metric for the plot (default: the first metric ending in _error or _l2)")
     ap.add_argument("--resume", action="store_true", help="reuse finished runs of the same command in --out")
+    ap.add_argument("--level0-set", nargs="+", default=[], metavar="NAME=VALUE",
+                    help="multi-level cases: also run the Level-0 case alone with each setting")
     args = ap.parse_args()
     variants = []
     for v in args.variant or ["cg_jacobi: -options_file solvers/cg_jacobi.opts"]:
@@ -89,7 +96,11 @@ def main():
                 for k, v in s.get("metrics", {}).items():
                     if isinstance(v, (int, float)):
                         row[k] = v
+                if isinstance(row.get("level0_wall_time_s"), (int, float)):     # a chain: both levels' cost
+                    row["level1_wall_time_s"] = row["wall_time_s"]
+                    row["wall_time_s"] += row["level0_wall_time_s"]
                 rows.append(row)
+    rows += _level0_alone(args, out)
     if not rows:
         print("error: no run produced a summary", file=sys.stderr)
         return 1
@@ -104,6 +115,50 @@ def main():
         _plot(rows, metric, os.path.join(out, "speed_vs_error.png"), args.case)
     print(os.path.join(out, "sweep.md"))
     return 0
+
+
+def _level0_alone(args, out):
+    """Rows of the Level-0 case of a multi-level case run alone, one per ``--level0-set`` setting."""
+    if not args.level0_set:
+        return []
+    sys.path.insert(0, ROOT)
+    from tisph.cli import build_params
+    from tisph.multilevel import MultiLevelCase
+    from tisph.registry import load_case
+    cls = load_case(args.case)
+    if not issubclass(cls, MultiLevelCase):
+        print(f"error: --level0-set needs a multi-level case; {args.case} is not one", file=sys.stderr)
+        return []
+    rows = []
+    for setting in args.level0_set:
+        case = cls(build_params(cls, args.set, args.d0[0], None, args.t_end, None))
+        pre = case.prerequisites()[0]
+        if not isinstance(pre.case, str):
+            print("error: --level0-set needs the Level-0 case as a registered name or a file", file=sys.stderr)
+            return rows
+        run_dir = os.path.join(out, "runs", f"level0_{setting.replace('=', '-')}")
+        cmd = [sys.executable, os.path.join(ROOT, "scripts", "run.py"), pre.case, "--out", run_dir, "--quiet"]
+        for k, v in pre.params.items():
+            cmd += ["--set", f"{k}={v}"]
+        cmd += ["--set", setting] + (["--threads", str(args.threads)] if args.threads else [])
+        summ = os.path.join(run_dir, "summary.json")
+        if not (args.resume and os.path.exists(summ)):
+            print(f"[sweep] Level-0 alone, {setting}", file=sys.stderr, flush=True)
+            r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+            if not os.path.exists(summ):
+                print(f"[sweep] Level-0 {setting} did not run: {r.stderr.strip()[-300:]}", file=sys.stderr)
+                continue
+        with open(summ) as fh:
+            s = json.load(fh)
+        row = {"d0": "", "variant": f"Level-0 alone ({setting})", "rtol": None, "status": s["status"],
+               "wall_time_s": s["wall_time_s"], "cell_updates_per_s": s.get("cell_updates_per_s"),
+               "steps": s.get("steps")}
+        for k, v in case.level0_metrics(run_dir).items():
+            if isinstance(v, (int, float)):
+                row[k[len("level0_"):] if k.startswith("level0_") else k] = v
+        row["wall_time_s"] = s["wall_time_s"]
+        rows.append(row)
+    return rows
 
 
 def _fmt(v):
@@ -135,14 +190,16 @@ def _plot(rows, metric, path, case):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     groups = {}
     for r in rows:
-        if metric in r and r["status"] == "ok":
-            groups.setdefault((r["variant"], r["rtol"]), []).append(r)
+        if isinstance(r.get(metric), (int, float)) and r["status"] == "ok":
+            key = ("Level-0 alone", None) if r["variant"].startswith("Level-0 alone") else (r["variant"], r["rtol"])
+            groups.setdefault(key, []).append(r)
     for (name, rtol), rs in groups.items():
         rs = sorted(rs, key=lambda r: r["wall_time_s"])
-        ax.loglog([r["wall_time_s"] for r in rs], [max(r[metric], 1e-16) for r in rs], "o-",
-                  label=f"{name} (rtol {rtol:g})")
+        ax.loglog([r["wall_time_s"] for r in rs], [max(r[metric], 1e-16) for r in rs], "s--" if rtol is None else "o-",
+                  label=name if rtol is None else f"{name} (rtol {rtol:g})")
         for r in rs:
-            ax.annotate(f"d0={r['d0']:g}", (r["wall_time_s"], max(r[metric], 1e-16)), fontsize=7)
+            tag = r["variant"][len("Level-0 alone "):].strip("()") if rtol is None else f"d0={r['d0']:g}"
+            ax.annotate(tag, (r["wall_time_s"], max(r[metric], 1e-16)), fontsize=7)
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel(metric)
     ax.set_title(f"{case}: error against wall time")

@@ -223,10 +223,12 @@ class MultiLevelCase(Case):
 
     def probes(self):
         p = self.params
-        z = (getattr(self, "z_lo", -1.0), p.wall_top)
         inside = {n: xy for n, xy in self.gauges.items()
                   if p.zone_x0 < xy[0] < p.zone_x1 and p.zone_y0 < xy[1] < p.zone_y1}
-        out = [Probe(n, (x, y, 0.0), kind="elevation", z_range=z) for n, (x, y) in inside.items()]
+        # searched from the ground up: a dry gauge reads its ground
+        out = [Probe(n, (x, y, 0.0), kind="elevation",
+                     z_range=(float(self.terrain.elevation(np.array([x]), np.array([y]))[0]), p.wall_top))
+               for n, (x, y) in inside.items()]
         out += [Probe(f"runup_{k}", (x, y, 0.0), kind="runup", radius=p.runup_radius, ground=self.terrain.elevation)
                 for k, (x, y) in self.runup_points.items()]
         out.append(Probe("zone", (p.zone_x0, p.zone_y0, 0.0), kind="inundation", box_hi=(p.zone_x1, p.zone_y1, 0.0),
@@ -234,10 +236,10 @@ class MultiLevelCase(Case):
         return out
 
     # ------------------------------------------------------------ metrics
-    def _level0(self):
-        """The Level-0 run's gauge series (probes.csv) and maps (maps.npz), as far as they are there."""
+    def _level0(self, folder=None):
+        """A Level-0 run's gauge series (probes.csv) and maps (maps.npz), as far as they are there."""
         g, maps = {}, None
-        d = self.level0_dir()
+        d = folder or self.level0_dir()
         try:
             with open(os.path.join(d, "probes.csv")) as fh:
                 rows = list(csv.reader(fh))
@@ -259,6 +261,40 @@ class MultiLevelCase(Case):
              (maps["max_depth"] > threshold)
         return float(maps["eta_max"][ok].max()) if ok.any() else None
 
+    def level0_metrics(self, folder=None, t_max=None):
+        """The gauge and run-up figures of a Level-0 run alone (``folder``: this case's Level-0 run by default)
+        over the Level-1 window [t_start, t_max], named ``level0_...``, with its wall time and rate."""
+        p = self.params
+        t0 = p.t_start
+        t_max = p.t_start + p.t_end if t_max is None else t_max
+        lab = self.lab_gauges()
+        l0, maps = self._level0(folder)
+        out = {}
+        for name in self.gauges:
+            if lab is None or name not in lab[1] or name not in l0:
+                continue
+            w = (lab[0] >= t0) & (lab[0] <= t_max)
+            pl, tpl = peak(lab[0][w], lab[1][name][w], t_max)
+            w0 = (l0["t"] >= t0) & (l0["t"] <= t_max)
+            p0, t0p = peak(l0["t"][w0], l0[name][w0], t_max)
+            out[f"level0_{name}_peak_m"] = p0
+            out[f"level0_{name}_peak_rel_error"] = abs(p0 - pl) / abs(pl)
+            out[f"level0_{name}_peak_t_error"] = abs(t0p - tpl)
+        obs = self.observed_runup() or {}
+        for k, xy in self.runup_points.items():
+            r0 = self.level0_runup(maps, xy) if maps is not None else None
+            out[f"level0_runup_{k}_m"] = r0
+            if k in obs:
+                out[f"level0_runup_rel_error_{k}"] = abs(r0 - obs[k]) / obs[k] if r0 is not None else None
+        try:
+            with open(os.path.join(folder or self.level0_dir(), "summary.json")) as fh:
+                s0 = json.load(fh)
+            out["level0_wall_time_s"] = s0.get("wall_time_s")
+            out["level0_cell_updates_per_s"] = s0.get("cell_updates_per_s")
+        except (OSError, ValueError):
+            pass
+        return out
+
     def metrics(self, run):
         p = self.params
         out = {}
@@ -266,7 +302,6 @@ class MultiLevelCase(Case):
         tl = run.probe_t + t0                              # Level-0 time
         t_max = float(tl[-1])
         lab = self.lab_gauges()
-        l0, maps = self._level0()
         for name in self.gauges:
             if name not in run.probe_values or lab is None or name not in lab[1]:
                 continue
@@ -277,23 +312,15 @@ class MultiLevelCase(Case):
             out[f"{name}_peak_m"] = ps
             out[f"{name}_peak_rel_error"] = abs(ps - pl) / abs(pl)
             out[f"{name}_peak_t_error"] = abs(ts - tpl)
-            if name in l0:
-                w0 = (l0["t"] >= t0) & (l0["t"] <= t_max)
-                p0, t0p = peak(l0["t"][w0], l0[name][w0], t_max)
-                out[f"level0_{name}_peak_rel_error"] = abs(p0 - pl) / abs(pl)
-                out[f"level0_{name}_peak_t_error"] = abs(t0p - tpl)
         obs = self.observed_runup() or {}
-        for k, xy in self.runup_points.items():
+        for k in self.runup_points:
             col = run.probe_values[f"runup_{k}"]
             reached = np.isfinite(col)
             r = float(col[reached].max()) if reached.any() else None    # None: no water came that close
             out[f"runup_{k}_m"] = r
-            r0 = self.level0_runup(maps, xy) if maps is not None else None
-            out[f"level0_runup_{k}_m"] = r0
             if k in obs:
                 out[f"runup_{k}_observed_m"] = obs[k]
                 out[f"runup_rel_error_{k}"] = abs(r - obs[k]) / obs[k] if r is not None else None
-                out[f"level0_runup_rel_error_{k}"] = abs(r0 - obs[k]) / obs[k] if r0 is not None else None
         pv = run.probe_values
         created = sum(v for c, v in pv.items() if c.startswith("vwm_created"))
         removed = sum(v for c, v in pv.items() if c.startswith("vwm_removed") and not c.startswith("vwm_removed_dry"))
@@ -304,13 +331,7 @@ class MultiLevelCase(Case):
         xf = run.cols["x"][run.fluid_mask()]
         xf = xf[np.all(np.isfinite(xf), axis=1)]
         out["n_penetrated"] = int(np.sum(self.terrain.contains(xf))) if len(xf) else 0
-        try:
-            with open(os.path.join(self.level0_dir(), "summary.json")) as fh:
-                s0 = json.load(fh)
-            out["level0_wall_time_s"] = s0.get("wall_time_s")
-            out["level0_cell_updates_per_s"] = s0.get("cell_updates_per_s")
-        except (OSError, ValueError):
-            pass
+        out.update(self.level0_metrics(t_max=t_max))
         out["level1_wall_time_s"] = run.summary.get("wall_time_s")
         out["level1_particle_steps_per_s"] = run.summary.get("particle_steps_per_s")
         return out
@@ -333,7 +354,10 @@ class MultiLevelCase(Case):
                 if name in l0:
                     ax.plot(l0["t"], 100 * l0[name], "b--", lw=1, label="Level-0")
                 if name in run.probe_values:
-                    ax.plot(run.probe_t + t0, 100 * run.probe_values[name], "r-", lw=1, label="Level-1")
+                    x, y = self.gauges[name]
+                    ground = float(self.terrain.elevation(np.array([x]), np.array([y]))[0])
+                    v = np.where(run.probe_values[name] > ground + 1e-9, run.probe_values[name], np.nan)
+                    ax.plot(run.probe_t + t0, 100 * v, "r-", lw=1, label="Level-1 (gaps: dry)")
                 ax.set_ylabel(f"{name}: eta (cm)")
                 ax.set_xlim(t0 - 1, t0 + max(run.probe_t[-1], 1.0))
                 ax.legend(fontsize=8, loc="upper left")
