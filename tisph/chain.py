@@ -7,7 +7,7 @@ calls :func:`ensure` for each: a folder whose ``summary.json`` ended ``ok`` with
 of the case name and every parameter) is reused; so is such a run in one of the prerequisite's ``reuse``
 folders (another run's Level-0, say), copied into the run folder so that it holds every level's output;
 otherwise the run is made there, with the same threads and backend, and a failure stops the chain with its
-reason.
+reason (:class:`tisph.errors.PrerequisiteFailed`, exit status 1).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import shutil
 import sys
 from dataclasses import dataclass, field
 
-from .errors import CaseError
+from .errors import CaseError, PrerequisiteFailed
 from .params import fingerprint
 
 
@@ -88,6 +88,6 @@ def ensure(pre: Prerequisite, quiet=False, threads=None) -> str:
         sim = Simulation(case, pre.out, quiet=quiet, threads=threads)
     s = sim.run().summary
     if s.get("status") != "ok":
-        raise CaseError(f"the {cls.name} run this case needs failed ({s.get('reason', 'no reason given')}); "
+        raise PrerequisiteFailed(f"the {cls.name} run this case needs failed ({s.get('reason', 'no reason given')}); "
                         f"see {os.path.join(pre.out, 'summary.json')}")
     return pre.out

@@ -17,7 +17,7 @@ import datetime
 import os
 import sys
 
-from .errors import CaseError
+from .errors import CaseError, PrerequisiteFailed
 
 EXIT_USAGE = 2
 
@@ -142,6 +142,9 @@ def main(argv=None) -> int:
         case.run_dir = out
         _prerequisites(case, args)
         sim = Simulation(case, out, quiet=args.quiet, threads=args.threads)
+    except PrerequisiteFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except (CaseError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -190,6 +193,9 @@ def _run_own_runner(case_cls, params, args, petsc_args) -> int:
         case.run_dir = out
         _prerequisites(case, args)
         sim = case_cls.make_simulation(case, out, quiet=args.quiet, threads=args.threads)
+    except PrerequisiteFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except (CaseError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE

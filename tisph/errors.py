@@ -8,3 +8,8 @@ class CaseError(ValueError):
 class StepFailure(RuntimeError):
     """A step that cannot continue (solver divergence, NaN, Courant beyond the limit): the run stops, writes
     its summary with the reason and exits 1."""
+
+
+class PrerequisiteFailed(RuntimeError):
+    """A run a case needs first (its Level-0, a reference) ended without finishing: run.py says which and
+    where its summary is, and exits 1."""

@@ -253,13 +253,37 @@ class MultiLevelCase(Case):
             pass
         return g, maps
 
-    def level0_runup(self, maps, xy, threshold=1.0e-3):
-        """Level-0 run-up near a point: the highest eta_max on land cells (ground above z = 0) whose maximum
-        depth exceeded ``threshold`` within ``runup_radius``; None when none was reached."""
+    def level0_runup(self, maps, xy, threshold=1.0e-3, radius=None):
+        """Level-0 run-up near a point, defined as Level-1's: the highest ground (z = -depth > 0) among the
+        cells within ``radius`` (default ``runup_radius``) whose maximum water depth exceeded ``threshold``;
+        None when none was reached."""
+        r = self.params.runup_radius if radius is None else radius
         X, Y = np.meshgrid(maps["x"], maps["y"], indexing="ij")
-        ok = (np.hypot(X - xy[0], Y - xy[1]) <= self.params.runup_radius) & (maps["depth"] <= 0) & \
-             (maps["max_depth"] > threshold)
-        return float(maps["eta_max"][ok].max()) if ok.any() else None
+        ok = (np.hypot(X - xy[0], Y - xy[1]) <= r) & (maps["depth"] <= 0) & (maps["max_depth"] > threshold)
+        return float(-maps["depth"][ok].min()) if ok.any() else None
+
+    def runup_sensitivity(self, inundation, maps):
+        """The run-up at each point from the inundation maps, for radii 0.5, 1 and 2 runup_radius and, in
+        Level-1, for water that touched the ground (any depth) or stood 0.5 d0 or d0 deep; in Level-0 for
+        depth thresholds 1 mm (the default), 0.1 mm and 5 mm."""
+        out = {}
+        p = self.params
+        for k, xy in self.runup_points.items():
+            row = {}
+            for f in (0.5, 1.0, 2.0):
+                r = f * p.runup_radius
+                if inundation is not None:
+                    X, Y = np.meshgrid(inundation["x"], inundation["y"], indexing="ij")
+                    near = np.hypot(X - xy[0], Y - xy[1]) <= r
+                    for lbl, dmin in (("touch", -1.0), ("0.5d0", 0.5 * p.d0), ("1d0", p.d0)):
+                        ok = near & np.isfinite(inundation["max_depth"]) & (np.nan_to_num(inundation["max_depth"],
+                                                                                           nan=-1.0) > dmin)
+                        row[f"level1_r{f:g}_{lbl}"] = float(inundation["ground"][ok].max()) if ok.any() else None
+                if maps is not None:
+                    for th in (1e-4, 1e-3, 5e-3):
+                        row[f"level0_r{f:g}_{th:g}m"] = self.level0_runup(maps, xy, th, r)
+            out[k] = row
+        return out
 
     def level0_metrics(self, folder=None, t_max=None):
         """The gauge and run-up figures of a Level-0 run alone (``folder``: this case's Level-0 run by default)
@@ -332,6 +356,7 @@ class MultiLevelCase(Case):
         xf = xf[np.all(np.isfinite(xf), axis=1)]
         out["n_penetrated"] = int(np.sum(self.terrain.contains(xf))) if len(xf) else 0
         out.update(self.level0_metrics(t_max=t_max))
+        out["runup_sensitivity"] = self.runup_sensitivity(run.extra.get("maps", {}).get("zone"), self._level0()[1])
         out["level1_wall_time_s"] = run.summary.get("wall_time_s")
         out["level1_particle_steps_per_s"] = run.summary.get("particle_steps_per_s")
         return out

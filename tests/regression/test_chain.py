@@ -66,6 +66,18 @@ def test_prerequisite_is_made_then_reused_then_remade_when_its_parameters_change
     assert "needed first" in err and s2["params"]["t_end"] == 2.0 and s2["fingerprint"] != s["fingerprint"]
 
 
+def test_a_failed_prerequisite_stops_the_chain_with_exit_status_1(tmp_path):
+    """A Level-0 run that stops (here its Courant guard set absurdly low) is a failed run, not a user mistake:
+    one sentence naming it and its summary, exit status 1, and the case itself is not run."""
+    f = tmp_path / "chained.py"
+    f.write_text(CASE.replace('{"t_end": self.params.lake_t_end}', '{"t_end": 1.0, "courant_max": 1e-9}'))
+    r = subprocess.run([sys.executable, RUN, str(f), "--d0", "0.04", "--t-end", "0.003", "--out", str(tmp_path / "a"),
+                        "--threads", "1", "--set", f"ref={tmp_path / 'lake'}"], capture_output=True, text=True,
+                       timeout=900, cwd=ROOT)
+    assert r.returncode == 1 and "the swe_lake_at_rest run this case needs failed" in r.stderr
+    assert "Traceback" not in r.stderr and not os.path.exists(tmp_path / "a" / "summary.json")
+
+
 def test_the_coupled_wave_maker_cases_ask_for_their_reference():
     """vwm_coupling and vwm_zoom without --set reference ask for the wavemaker_reference run at zoom x d0 in
     runs/wavemaker_reference_<D>; with it they ask for nothing and a missing record is one sentence."""

@@ -373,7 +373,8 @@ class SWESimulation:
         if reason:
             summary["reason"] = reason
         probe_t = np.array(self.probe_t)
-        vals = np.array(self.probe_rows).reshape(len(self.probe_t), -1) if self.probe_rows else np.zeros((0, 0))
+        vals = (np.array(self.probe_rows).reshape(len(self.probe_t), -1) if self.probe_rows
+                else np.zeros((0, len(self.probe_names))))
         probe_values = {name: vals[:, i] for i, name in enumerate(self.probe_names)}
         self._write_probes(probe_t, probe_values)
         land = self.depth <= 0
