@@ -21,8 +21,10 @@ corner behind their cells.
 
 Metrics: ``<gauge>_peak_rel_error``, ``<gauge>_peak_t_error`` (Level-1 gauges against the lab over the
 Level-1 window), ``runup_rel_error_<point>`` (the run-up probe's maximum against the observed value; None when
-no water came within ``runup_radius``), ``volume_balance_rel_error`` (fluid particles against the initial
-ones plus every wave maker's releases minus removals, worst probe time), ``n_lost``, ``n_penetrated`` (fluid
+no water came within ``runup_radius``), ``volume_balance_rel_error`` (the fluid volume, d0^3 a particle,
+plus what the wave makers' cells hold, against the initial volume plus the Level-0 volume through the
+lines, the time integral of the record's flux, relative to the fluid volume, worst probe time; ``volume_balance_end`` the signed value at the
+end), ``n_lost``, ``n_penetrated`` (fluid
 inside the ground at the end), and the same gauge and run-up figures of the Level-0 run alone at the same
 points with a ``level0_`` prefix. Outputs besides the usual ones: ``inundation_zone.npz`` (the Level-1
 maximum inundation), ``surface_terrain.vtu`` (the ground for ParaView), ``plots/gauges.png`` and
@@ -345,12 +347,13 @@ class MultiLevelCase(Case):
             if k in obs:
                 out[f"runup_{k}_observed_m"] = obs[k]
                 out[f"runup_rel_error_{k}"] = abs(r - obs[k]) / obs[k] if r is not None else None
+        # the fluid volume in the zone against its initial volume plus the Level-0 volume through the line
         pv = run.probe_values
-        created = sum(v for c, v in pv.items() if c.startswith("vwm_created"))
-        removed = sum(v for c, v in pv.items() if c.startswith("vwm_removed") and not c.startswith("vwm_removed_dry"))
-        n_now = pv["n_fluid"]
-        bal = (n_now - (self.n_fluid0 + created - removed)) / np.maximum(n_now, 1.0)
+        v_in = sum(v for c, v in pv.items() if c.startswith("vwm_volume_in"))
+        vol = pv["n_fluid"] * p.d0 ** 3 + sum(v for c, v in pv.items() if c.startswith("vwm_volume_pending"))
+        bal = (vol - (self.n_fluid0 * p.d0 ** 3 + v_in)) / np.maximum(vol, p.d0 ** 3)
         out["volume_balance_rel_error"] = float(np.max(np.abs(bal)))
+        out["volume_balance_end"] = float(bal[-1])
         out["n_lost"] = int(run.summary.get("n_lost", 0))
         xf = run.cols["x"][run.fluid_mask()]
         xf = xf[np.all(np.isfinite(xf), axis=1)]

@@ -37,7 +37,7 @@ def test_a_twenty_step_chain_on_a_synthetic_bay_writes_both_levels(tmp_path):
     assert os.path.isfile(tmp_path / "a" / "level0" / "inflow_line.h5")
     m = s["metrics"]
     assert m["n_lost"] == 0 and m["n_penetrated"] == 0
-    assert m["volume_balance_rel_error"] == 0.0                         # particles are counted, not estimated
+    assert m["volume_balance_rel_error"] < 0.01                         # the Level-0 volume, to round-off of the lattice
     wm = s["wavemakers"][0]
     assert wm["plane"]["bed_above_origin"][0] < wm["plane"]["bed_above_origin"][1]      # it follows the terrain
     flux = np.genfromtxt(tmp_path / "a" / "probes.csv", delimiter=",", names=True)["vwm_volume_flux"]

@@ -30,10 +30,13 @@ Pressure (4.2):
 * **version 2** (default, 4.2.2): the cell particles take part in the PPE like SGFGP level-0 wall particles
   (p_j = p_i + rho0 f.(x_j - x_i) in the assembly; for the gradient, the fluid pressures around the cell
   carried to it with f); their velocity enters div(v*), and the Neumann vector carries the projection's
-  normal-velocity term f += follow (v_i - U).n / dt n (n = -N_f; ``follow`` = 0.5 by default), so that the
-  fluid next to the cells moves with them: without it the fluid overtook the retreating cells during
-  outflow (measured, vwm_coupling at d0 = 0.2 over 6 s: 314 particles removed against 134 created with
-  follow = 0, 200 with 0.5, 178 with 1; follow = 1 let vwm_zoom blow up at t = 2.2 s, 0.5 runs through).
+  normal-velocity term f += follow max(0, (v_i - U).n) / dt n (n = -N_f; ``follow`` = 0.5 by default), so
+  that fluid running into the cells is pushed back with them: without it the fluid overtook the retreating
+  cells during outflow (measured, vwm_coupling at d0 = 0.2 over 6 s: 314 particles removed against 134
+  created with follow = 0, 200 with 0.5, 178 with 1; follow = 1 let vwm_zoom blow up at t = 2.2 s, 0.5 runs
+  through). The term is one-sided: pulling the fluid that lags behind retreating cells is a tension, and in
+  the Monai zone's 4 cm of water it drove the pressure in front of the cells to -10 kPa and threw particles
+  out at 3 m/s.
   The relaxation coefficient is alpha = 0 in
   transition layer A (``layers_a`` = 2 cells ahead of the plane) and ramps linearly to alpha across layer B
   (``layers_b`` = 3) (4.4)-(4.5). Only Level-0 velocity is needed.
@@ -105,6 +108,8 @@ class VirtualWaveMaker:
         self.n_removed_dry = 0      # of which behind a dry (inactive) row
         self.volume_flux = 0.0
         self.momentum_flux = 0.0
+        self.volume_in = 0.0                # m^3: the Level-0 volume through the cells since the start (sum of flux dt)
+        self.volume_pending = 0.0           # m^3: of which not yet released (or removed) as particles
         self.events_in = 0
         self.events_out = 0
 
@@ -232,6 +237,10 @@ class VirtualWaveMaker:
         act = wet == 1
         area = self.d0 * self.d0
         self.volume_flux = float(np.sum((un * phi)[act]) * area)
+        self.volume_in += self.volume_flux * dt
+        # what has crossed the plane but is not yet a particle: each wet row's travel times its wet share,
+        # and the part-wet rows' accumulated release shares (negative travel: fluid not yet removed)
+        self.volume_pending = float(np.sum((L * phi)[act]) * area + np.sum(self.E) * area * self.d0)
         self.momentum_flux = float(self.rho0 * np.sum((un * un * phi)[act]) * area)
         self.L.from_numpy(L)
         self.active.from_numpy(wet)
@@ -410,8 +419,10 @@ class VirtualWaveMaker:
 
     # ----------------------------------------------------------------- diagnostics
     def columns(self):
-        return ["vwm_created", "vwm_removed", "vwm_removed_dry", "vwm_volume_flux", "vwm_momentum_flux", "vwm_cells"]
+        return ["vwm_created", "vwm_removed", "vwm_removed_dry", "vwm_volume_flux", "vwm_momentum_flux", "vwm_cells",
+                "vwm_volume_in", "vwm_volume_pending"]
 
     def row(self):
         return [float(self.n_created), float(self.n_removed), float(self.n_removed_dry), self.volume_flux,
-                self.momentum_flux, float(3 * int(self.active_np.sum()))]
+                self.momentum_flux, float(3 * int(self.active_np.sum())), self.volume_in,
+                self.volume_pending]
