@@ -10,9 +10,9 @@ into the solid); its marker X_J = x_j - d_j n_j (3.9) lies on the surface. Per s
   0.90, the first dry row 0.60), and sets the Neumann vector f_J = g - a_wall (3.6). Wave-maker cells
   (thesis chapter 4) are boundary particles with a prescribed velocity: f = g - a_cell, always wet.
 * :meth:`SGFGPWalls.neumann`: f for the pair (fluid k, wall j), so that p_j = p_k + rho0 f.(x_j - x_k)
-  (3.12); next to wave-maker cells it adds the projection's normal-velocity term ``follow`` (v_k - v_j).n / dt
-  where it is positive (fluid running into the cells), so that the fluid does not overtake retreating cells;
-  it never pulls lagging fluid (a pull is a tension, which water does not have).
+  (3.12); next to wave-maker cells it adds the projection's normal-velocity term ``follow`` (v_k - v_j).n / dt,
+  which lets the fluid move with the cells instead of drifting into or away from them; its pull on lagging
+  fluid is at most g.
 * :meth:`SGFGPWalls.wall_pressure`: p_j = <p_k + rho0 f.(x_j - x_k)>_J, the kernel mean at the marker (3.13).
 """
 import numpy as np
@@ -34,6 +34,7 @@ class SGFGPWalls:
         self.h = prm.h
         self.rho0 = prm.rho0
         self.g = ti.Vector(list(prm.gravity), dt=f)
+        self.gnorm = float(prm.g)
         self.noslip = 1 if prm.wall_velocity == "no_slip" else 0
         self.follow = float(follow)
         self.cell_pressure = bool(cell_pressure)
@@ -66,11 +67,11 @@ class SGFGPWalls:
             if self.ps.kind[j] == VWM:
                 nn = self.ps.nw[j]
                 un = (self.ps.v[k] - self.ps.v[j]).dot(nn)
-                # one-sided: the cells push fluid that runs into them, but do not pull fluid that lags (water
-                # has no tension; the pull let the pressure in front of retreating cells in outflow go to
-                # -10 kPa in 4 cm of water and throw particles out of it)
-                un = ti.max(un, 0.0)
-                f += (self.follow * un / self.dt_f[None]) * nn
+                # the push on fluid running into the cells is the projection's; the pull on fluid that lags
+                # behind retreating cells is at most g (one cell's hydrostatic head between fluid and cells):
+                # beyond it the pull is a tension, which in the Monai zone's 4 cm of water drove the pressure in
+                # front of the cells to -10 kPa and threw particles out at 3 m/s
+                f += ti.max(self.follow * un / self.dt_f[None], -self.gnorm) * nn
         return f
 
     @ti.func

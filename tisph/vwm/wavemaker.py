@@ -30,13 +30,13 @@ Pressure (4.2):
 * **version 2** (default, 4.2.2): the cell particles take part in the PPE like SGFGP level-0 wall particles
   (p_j = p_i + rho0 f.(x_j - x_i) in the assembly; for the gradient, the fluid pressures around the cell
   carried to it with f); their velocity enters div(v*), and the Neumann vector carries the projection's
-  normal-velocity term f += follow max(0, (v_i - U).n) / dt n (n = -N_f; ``follow`` = 0.5 by default), so
-  that fluid running into the cells is pushed back with them: without it the fluid overtook the retreating
-  cells during outflow (measured, vwm_coupling at d0 = 0.2 over 6 s: 314 particles removed against 134
-  created with follow = 0, 200 with 0.5, 178 with 1; follow = 1 let vwm_zoom blow up at t = 2.2 s, 0.5 runs
-  through). The term is one-sided: pulling the fluid that lags behind retreating cells is a tension, and in
-  the Monai zone's 4 cm of water it drove the pressure in front of the cells to -10 kPa and threw particles
-  out at 3 m/s.
+  normal-velocity term f += max(follow (v_i - U).n / dt, -|g|) n (n = -N_f; ``follow`` = 0.5 by default), so
+  that the fluid next to the cells moves with them: without it the fluid overtook the retreating cells during
+  outflow (measured, vwm_coupling at d0 = 0.2 over 6 s: 314 particles removed against 134 created with
+  follow = 0, 200 with 0.5, 178 with 1; follow = 1 let vwm_zoom blow up at t = 2.2 s, 0.5 runs through). The
+  pull on fluid that lags behind retreating cells is at most g: unbounded, it drove the pressure in front of
+  the cells to -10 kPa in the Monai zone's 4 cm of water and threw particles out at 3 m/s; without any pull
+  (a one-sided term) vwm_coupling's head deviation grew from 0.021 to 0.033.
   The relaxation coefficient is alpha = 0 in
   transition layer A (``layers_a`` = 2 cells ahead of the plane) and ramps linearly to alpha across layer B
   (``layers_b`` = 3) (4.4)-(4.5). Only Level-0 velocity is needed.
