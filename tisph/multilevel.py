@@ -24,7 +24,7 @@ Level-1 window), ``runup_rel_error_<point>`` (the run-up probe's maximum against
 no water came within ``runup_radius``), ``volume_balance_rel_error`` (the fluid volume, d0^3 a particle,
 plus what the wave makers' cells hold, against the initial volume plus the Level-0 volume through the
 lines, the time integral of the record's flux, relative to the fluid volume, worst probe time; ``volume_balance_end`` the signed value at the
-end; ``volume_balance_wave_rel_error`` the worst from the wave maker's first release on), ``n_lost``, ``n_penetrated`` (fluid
+end; ``volume_balance_event_rel_error`` the largest error against the largest volume), ``n_lost``, ``n_penetrated`` (fluid
 inside the ground at the end), and the same gauge and run-up figures of the Level-0 run alone at the same
 points with a ``level0_`` prefix. Outputs besides the usual ones: ``inundation_zone.npz`` (the Level-1
 maximum inundation), ``surface_terrain.vtu`` (the ground for ParaView), ``plots/gauges.png`` and
@@ -354,11 +354,10 @@ class MultiLevelCase(Case):
         bal = (vol - (self.n_fluid0 * p.d0 ** 3 + v_in)) / np.maximum(vol, p.d0 ** 3)
         out["volume_balance_rel_error"] = float(np.max(np.abs(bal)))
         out["volume_balance_end"] = float(bal[-1])
-        # from the first release on (the wave's arrival): before it the zone, started at rest at the still level,
-        # drains at its own pace while Level-0 has already drawn down
-        made = sum(v for c, v in pv.items() if c.startswith("vwm_created"))
-        w = np.asarray(made) > 0
-        out["volume_balance_wave_rel_error"] = float(np.max(np.abs(bal[w]))) if w.any() else None
+        # the same error against the largest volume of the event (the worst relative error falls where the zone
+        # holds least: before the wave, when the zone, started at rest at the still level, drains its own way)
+        err = vol - (self.n_fluid0 * p.d0 ** 3 + v_in)
+        out["volume_balance_event_rel_error"] = float(np.max(np.abs(err)) / np.max(vol))
         out["n_lost"] = int(run.summary.get("n_lost", 0))
         xf = run.cols["x"][run.fluid_mask()]
         xf = xf[np.all(np.isfinite(xf), axis=1)]
