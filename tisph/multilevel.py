@@ -136,11 +136,13 @@ class MultiLevelCase(Case):
     runup_points: dict = {}
 
     # ------------------------------------------------------------ what a site gives
-    def level0_params(self, line: str, d0: float, t_end: float) -> dict:  # pragma: no cover - abstract
-        raise NotImplementedError
+    def level0_params(self, line: str, d0: float, t_end: float) -> dict:
+        raise CaseError(f"case {self.name} defines no level0_params(line, d0, t_end): the parameters that make its "
+                        "Level-0 case write the inflow line (docs/guide.md, A multi-level site)")
 
-    def terrain_grid(self):  # pragma: no cover - abstract
-        raise NotImplementedError
+    def terrain_grid(self):
+        raise CaseError(f"case {self.name} defines no terrain_grid(): the elevation grid of its zone "
+                        "(docs/guide.md, A multi-level site)")
 
     def lab_gauges(self):
         return None
@@ -162,6 +164,8 @@ class MultiLevelCase(Case):
     def prerequisites(self):
         """The Level-0 run; one with the same parameters in another run folder beside this one is reused."""
         p = self.params
+        if not self.level0_case:
+            raise CaseError(f"case {self.name} names no level0_case (the Level-0 case that writes its inflow line)")
         line = " ".join(f"{x:.9g},{y:.9g}" for x, y in self.inflow_vertices())
         out = self.level0_dir()
         root = os.path.dirname(os.path.dirname(os.path.abspath(out)))

@@ -67,3 +67,12 @@ def test_bad_zones_exit_2_with_one_sentence(tmp_path, setting, words):
     r = _run(tmp_path / "bad", "--set", setting)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
     assert not os.path.exists(tmp_path / "bad" / "level0")                # nothing is run for a bad zone
+
+
+def test_a_site_file_missing_its_hooks_is_one_sentence(tmp_path):
+    f = tmp_path / "bare.py"
+    f.write_text("from tisph.multilevel import MultiLevelCase\n\n\nclass Bare(MultiLevelCase):\n"
+                 "    name = 'bare'\n    level0_case = 'swe_lake_at_rest'\n\n\nCASE = Bare\n")
+    r = subprocess.run([sys.executable, RUN, str(f), "--out", str(tmp_path / "o")], capture_output=True, text=True,
+                       timeout=300, cwd=ROOT)
+    assert r.returncode == 2 and "defines no level0_params" in r.stderr and "Traceback" not in r.stderr
