@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tisph.case import CaseError, ImpactParams, Probe
+from tisph.case import CaseError, ISPHParams, Probe
 from tisph.geometry import Box, Container
 from tisph.geometry.scene import append_body, band_thickness, solid_scene
 from tisph.motion import Body, Linear
@@ -30,7 +30,7 @@ from cases.bunny_static import Params as _StaticParams
 
 
 @dataclass
-class Params(ImpactParams):
+class Params(ISPHParams):
     d0: float = 0.01
     dt: float = 0.0                 # 0: 0.05 d0 s/m (1e-3 at d0 = 0.02; the fixed 1e-3 hit Courant 0.5 at 0.01)
     t_end: float = 3.0

@@ -14,8 +14,8 @@ the wall band, 3 d0) whose upstream face is at x = 0.6 m; it starts at full spee
 to its wetted face, so the Neumann term needs no acceleration) and stops once its lower edge is at the tank
 top. The tank width need not be a multiple of d0: the column is filled with the lattice rows that fit,
 centred across the width, and ``fluid_volume_ratio`` in the metrics says how much water that is.
-The case uses the violent-flow preset (:class:`tisph.params.ImpactParams`: the adjoint wall pair and pair
-collisions; the total energy never rises above its initial value, docs/stability.md). The slip walls carry the
+With the scheme's walls (the adjoint wall pair and pair collisions) the total energy never rises above its
+initial value (docs/stability.md). The slip walls carry the
 turbulent wall stress (``wall_friction = werner_wengle``; ``--set wall_friction=none`` for frictionless walls)
 and dt = 0.075 d0 s/m shortens where the Courant number would pass 0.3.
 The tank is closed by a lid at its top (``lid``), with a slot the gate is lifted through,
@@ -32,15 +32,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from tisph import data
-from tisph.case import Case, CaseError, ImpactParams, Probe
+from tisph.case import Case, CaseError, ISPHParams, Probe
 from tisph.geometry import Box, Container
 from tisph.geometry.scene import append_body, band_thickness, solid_scene
 from tisph.motion import Body, Linear
+from tisph.signals import total_variation_rate
 
 GATE_SPEED = {0.3: 3.46, 0.6: 4.53}          # thesis 3.3.2, median of the experiment
 IMPACT_P = 0.1                                # the impact: the first t* with sensor-1 p* above this
 SENSOR_FILES = {"sensor1": "sensors_5", "sensor2": "sensors_4", "sensor2L": "sensors_3",
                 "sensor3": "sensors_2", "sensor4": "sensors_1"}     # file names are numbered in reverse
+NOISE_WINDOW = (3.0, 7.0)   # t*: after the impact, where the experiment's pressure is a plateau with its own noise
+NOISE_RATE = 1000.0         # Hz: both series are compared at this rate (the box filter of tisph.signals)
 GAUGE_FILES = {"H1": ["H1_2"], "H2": ["H2_3", "H2_4"], "H3": ["H3_3", "H3_4"], "H4": ["H4_4", "H4_5"]}
 
 
@@ -53,7 +56,7 @@ def exp_impact_t(data_dir=None):
 
 
 @dataclass
-class Params(ImpactParams):
+class Params(ISPHParams):
     d0: float = 0.01
     dt: float = 0.0              # 0: 0.075 s/m x d0 (thesis: 0.1 s/m, 2e-4 s at d0 = 0.002)
     courant_target: float = 0.3  # adaptive: the step shortens where |v|max dt / h would pass 0.3
@@ -236,6 +239,16 @@ class DamBreakLobovsky(Case):
             dist = np.where(ps2 < lo, lo - ps2, np.where(ps2 > hi, ps2 - hi, 0.0))
             out["sensor2_band_rmse"] = float(np.sqrt(np.mean(dist ** 2)))
             out["sensor2_inside_band_fraction"] = float(np.mean(dist == 0.0))
+        # pressure noise after the impact: total variation per second of sensor 2 at 1 kHz, against the
+        # experiment's single run over the same window (t* in [3, 7])
+        t0, t1 = NOISE_WINDOW[0] * self.t_scale, min(NOISE_WINDOW[1], float(ts[-1])) * self.t_scale
+        if t1 > t0:
+            exp2 = sens["sensor2"]
+            tv = total_variation_rate(run.probe_t, pst["sensor2"], NOISE_RATE, t0, t1)
+            tv_exp = total_variation_rate(exp2[:, 0] * self.t_scale, exp2[:, 1], NOISE_RATE, t0, t1)
+            out["sensor2_tv_rate"] = tv
+            out["sensor2_tv_rate_exp"] = tv_exp
+            out["sensor2_noise_ratio"] = tv / tv_exp
         rm = []
         tmax = min(7.0, float(ts[-1]))
         for k, series in gauges.items():

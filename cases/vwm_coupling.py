@@ -14,7 +14,7 @@ p(x_w + d0/2) - p(x_w - d0/2) between the coupled run and the reference, over rh
 The reference is read from ``runs/wavemaker_reference_<D>`` (``--set reference=DIR`` for another); without
 ``reference`` the run makes it there first, or reuses the one there when its parameters are the same
 (:mod:`tisph.chain`).
-Both runs use the violent-flow preset (:class:`tisph.params.ImpactParams`). The wave maker reads the record at
+The wave maker reads the record at
 its first fluid layer (``level0_xi = auto``: +d0/2 in version 2, -d0/2 in version 1) and gives cells to the
 part-wet top row (``top_row = fraction``); a record that holds only the -d0/2 column drives version 2 about
 one d0 ahead of its reference: re-make it.
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cases import _wavetank as wt
-from tisph.case import Case, CaseError, ImpactParams
+from tisph.case import Case, CaseError, ISPHParams
 from tisph.chain import Prerequisite
 from tisph.vwm import ISPHRecord, InflowPlane, WaveMakerSpec
 
@@ -36,7 +36,7 @@ WM_CASES = {1: (2, 3), 2: (2, 0), 3: (0, 0)}
 
 
 @dataclass
-class Params(ImpactParams):
+class Params(ISPHParams):
     d0: float = 0.1
     dt: float = 0.0               # 0: 0.05 d0 s/m (as the reference)
     t_end: float = 0.0            # 0: the span of the record

@@ -9,8 +9,8 @@ the pressure in the three cell columns and 20 transition layers ahead of it) int
 ``vwm_record_inflow.h5``, which ``vwm_coupling`` and ``vwm_zoom`` read. The measurement box
 x in [6, 8] m gives the particle count and total water head (4.6) they are compared against.
 The thesis used d0 = 0.1 m with dt = 1e-3 s; here dt = 0.05 d0 s/m (5e-3 s at d0 = 0.1; dt = 2.5e-3 gave the
-same peak speeds). The case uses the violent-flow preset (:class:`tisph.params.ImpactParams`: with the
-adjoint wall pair the plates' velocity enters div(v*), so the water follows a retreating plate) and clips
+same peak speeds). With the adjoint wall pair the plates' velocity enters div(v*), so the water follows a
+retreating plate; the case clips
 negative pressures, because retreating plates opened
 cavities at their bottom corners with p down to -80 kPa and jets of 8-10 m/s (measured at d0 = 0.1; with
 both, the run completes 6 s, but particles near the plates still reach 5-7 m/s and the pressure in the
@@ -24,12 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from cases import _wavetank as wt
-from tisph.case import Case, ImpactParams, Probe
+from tisph.case import Case, ISPHParams, Probe
 from tisph.vwm import InflowPlane
 
 
 @dataclass
-class Params(ImpactParams):
+class Params(ISPHParams):
     d0: float = 0.1
     dt: float = 0.0               # 0: 0.05 d0 s/m
     t_end: float = 6.0

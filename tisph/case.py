@@ -18,10 +18,10 @@ The call order is: Params -> validate -> prerequisites -> build -> Simulation(sc
 from __future__ import annotations
 
 from .errors import CaseError
-from .params import ImpactParams, ISPHParams, params_to_dict
+from .params import ISPHParams, params_to_dict
 from .scene import Probe, Scene
 
-__all__ = ["Case", "CaseError", "ImpactParams", "ISPHParams", "Probe", "Scene", "params_to_dict"]
+__all__ = ["Case", "CaseError", "ISPHParams", "Probe", "Scene", "params_to_dict"]
 
 
 class Case:

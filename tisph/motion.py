@@ -1,4 +1,4 @@
-"""Prescribed rigid translations of wall bodies (gates, pistons, wave-maker plates).
+"""Prescribed rigid translations of wall bodies (gates, pistons, wave-maker plates, shaken tanks).
 
 A motion gives, at time t, the displacement of the body from its built position, its velocity and its
 acceleration (all (3,) arrays, SI units). The ISPH step uses the velocity in the SGFGP velocity mapping
@@ -116,6 +116,47 @@ class Sinusoidal(Motion):
         x = A / w * (math.cos(ph) - math.cos(w * t + ph))
         v = A * math.sin(w * t + ph)
         a = A * w * math.cos(w * t + ph)
+        return x * e, v * e, a * e
+
+
+@dataclass
+class Harmonic(Motion):
+    """Displacement x(t) = amplitude r(t) sin(omega t) along ``direction`` (unit vector), a harmonic oscillation
+    about the built position (a shaken tank, a sloshing test). r rises from 0 to 1 as sin^2(pi t / (2 ramp))
+    over ``ramp`` seconds (0: none), so that velocity and acceleration start from zero instead of jumping."""
+    amplitude: float = 0.0       # m
+    omega: float = 1.0           # rad/s
+    ramp: float = 0.0            # s
+    direction: tuple = (1.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        d = np.asarray(self.direction, float)
+        nrm = np.linalg.norm(d)
+        if nrm == 0 or self.omega <= 0 or self.ramp < 0:
+            raise ValueError("Harmonic motion: direction must be non-zero, omega positive and ramp >= 0")
+        self.direction = tuple(d / nrm)
+
+    def _r(self, t):
+        """(r, r', r'') of the ramp."""
+        T = self.ramp
+        if T <= 0 or t >= T:
+            return 1.0, 0.0, 0.0
+        if t <= 0:
+            return 0.0, 0.0, 0.0
+        c = math.pi / (2.0 * T)
+        return (math.sin(c * t) ** 2, c * math.sin(2 * c * t), 2 * c * c * math.cos(2 * c * t))
+
+    def state(self, t):
+        e = np.array(self.direction)
+        A, w = self.amplitude, self.omega
+        if t <= 0:
+            z = np.zeros(3)
+            return z, z.copy(), z.copy()
+        r, dr, ddr = self._r(float(t))
+        s, c = math.sin(w * t), math.cos(w * t)
+        x = A * r * s
+        v = A * (dr * s + r * w * c)
+        a = A * (ddr * s + 2 * dr * w * c - r * w * w * s)
         return x * e, v * e, a * e
 
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .case import Case, CaseError, ImpactParams, Probe
+from .case import Case, CaseError, ISPHParams, Probe
 from .chain import Prerequisite
 from .geometry import Box, Terrain
 from .geometry.scene import band_thickness, solid_scene
@@ -51,7 +51,7 @@ RECORD = "line"                         # the Level-0 inflow line's name: inflow
 
 
 @dataclass
-class MultiLevelParams(ImpactParams):
+class MultiLevelParams(ISPHParams):
     d0: float = 0.02
     dt: float = 0.0                 # 0: 0.05 d0 s/m
     t_end: float = 8.0              # s of Level-1 time: Level-0 t_start .. t_start + t_end

@@ -1,7 +1,7 @@
 """The parameters of an ISPH run: one class, one default for each with its reason.
 
-A case's ``Params`` subclasses :class:`ISPHParams` (or the violent-flow preset :class:`ImpactParams`) and adds
-its scene parameters; ``--set NAME=VALUE``, ``--d0``, ``--dt`` and ``--t-end`` override the fields. The scheme
+A case's ``Params`` subclasses :class:`ISPHParams` and adds its scene parameters; every ISPH case runs the
+same wall treatment. ``--set NAME=VALUE``, ``--d0``, ``--dt`` and ``--t-end`` override the fields. The scheme
 reads the same object (with ``dt`` and ``t_end`` resolved by :meth:`ISPHParams.resolved`), so no parameter is
 checked in one place and missed in another. docs/method.md explains each numerical choice.
 """
@@ -45,8 +45,9 @@ class ISPHParams:
     pressure_gradient: str = "corrected"  # corrected (renormalised difference) | symmetric (2.33)
     n_fs: int = 0                 # free-surface threshold (neighbours incl. self); 0: 48/57 of the lattice count
     clip_negative_pressure: bool = False  # p = max(p, 0) after the solve: no tension in splashes
-    wall_divergence: str = "none"  # "body": walls in div(v*) with their own motion, the adjoint pair (level 0)
-    collision_distance: float = 0.0   # pair collisions of fluid particles closer than this (in d0); 0 = off
+    wall_divergence: str = "body"  # walls in div(v*) with their own motion, the adjoint pair (level 0): the
+    #                                projection creates no kinetic energy at walls; "none": Neumann term only
+    collision_distance: float = 0.8   # pair collisions of fluid closer than this (d0), 0 = off: stops pairing
     les: bool = False             # Smagorinsky LES (2.39)-(2.43)
     cs: float = 0.2               # Smagorinsky constant (used when les is on)
     shifting: float = 0.0         # particle shifting coefficient A (Skillen et al. 2013) for all fluid; 0 = off
@@ -171,13 +172,3 @@ class ISPHParams:
         if self.rho0 <= 0 or self.nu < 0:
             errs.append("rho0 must be positive and nu non-negative")
         return errs
-
-
-@dataclass
-class ImpactParams(ISPHParams):
-    """The violent-flow preset (impacts, splashes, moving plates): the adjoint wall pair keeps the projection
-    from creating kinetic energy at the walls, and pair collisions stop fluid particles pairing up
-    (docs/stability.md has the measurements). Resting and slow flows keep the plain defaults, which hold an
-    exact lattice state to round-off."""
-    wall_divergence: str = "body"
-    collision_distance: float = 0.8

@@ -1,0 +1,33 @@
+"""Resampling and total variation (tisph.signals) against closed forms."""
+import math
+
+import numpy as np
+import pytest
+
+from tisph.signals import resample_mean, total_variation_rate
+
+
+def test_total_variation_of_a_sine_is_four_amplitudes_per_period():
+    # A sin(2 pi f t): total variation 4 A per period; at f = 20 Hz sampled at 20 kHz, resampled to 1 kHz, the
+    # box filter of 1 ms lowers the amplitude by sinc(f / rate) = 0.9993
+    A, f = 0.7, 20.0
+    t = np.arange(0, 2.0, 5e-5)
+    tv = total_variation_rate(t, A * np.sin(2 * math.pi * f * t), 1000.0, 0.5, 1.5)
+    assert tv == pytest.approx(4 * A * f * np.sinc(f / 1000.0), rel=2e-3)
+
+
+def test_noise_above_the_rate_is_filtered_and_a_coarse_series_keeps_its_shape():
+    t = np.arange(0, 1.0, 1e-4)                 # 10 kHz
+    ramp = 3.0 * t
+    wiggle = 0.5 * (-1.0) ** np.arange(len(t))   # 5 kHz alternation: averaged out by the 1 ms box
+    tc, yc = resample_mean(t, ramp + wiggle, 1000.0, 0.2, 0.8)
+    assert len(tc) == 600 and np.allclose(yc, 3.0 * tc, atol=0.06)
+    assert total_variation_rate(t, ramp + wiggle, 1000.0, 0.2, 0.8) == pytest.approx(3.0, rel=0.05)
+    # a 5 Hz sine sampled every 5 ms (coarser than the target): linear between samples, its variation kept
+    tco = np.arange(0, 1.0001, 5e-3)
+    yco = np.sin(2 * math.pi * 5.0 * tco + 0.3)
+    assert total_variation_rate(tco, yco, 1000.0, 0.1, 0.9) == pytest.approx(4 * 5.0, rel=0.02)
+
+
+def test_an_empty_window_is_nan():
+    assert math.isnan(total_variation_rate([0.0, 1.0], [0.0, 1.0], 1000.0, 0.5, 0.5))

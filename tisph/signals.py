@@ -1,0 +1,33 @@
+"""Time-series measures shared by the cases' metrics: resampling onto a uniform rate and total variation.
+
+A pressure record and a simulated probe series come at different rates (the experiment's 20 kHz, one sample
+per step in a run). To compare their noise both are brought to one rate first: linear interpolation onto a
+grid 16 times finer than the target, then the mean over each target interval (a box filter, which removes
+what lies above the target rate from the finer series and keeps a coarser series' shape).
+"""
+import numpy as np
+
+FINE = 16        # fine samples per target interval: the box filter's resolution
+
+
+def resample_mean(t, y, rate: float, t0: float, t1: float):
+    """(tc, yc): y(t) averaged over consecutive intervals of 1/rate from t0 to t1 (tc: their centres).
+    Outside the sampled span y is held at its end values; an empty window gives empty arrays."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = int(np.floor((t1 - t0) * rate + 1e-9))
+    if n < 1 or len(t) < 2:
+        return np.zeros(0), np.zeros(0)
+    dt = 1.0 / rate
+    fine = t0 + (np.arange(n * FINE) + 0.5) * dt / FINE
+    yf = np.interp(fine, t, y).reshape(n, FINE).mean(axis=1)
+    return t0 + (np.arange(n) + 0.5) * dt, yf
+
+
+def total_variation_rate(t, y, rate: float, t0: float, t1: float) -> float:
+    """Total variation per unit time, sum |y_k+1 - y_k| / (t1 - t0), of y resampled to ``rate`` over [t0, t1]
+    (a measure of oscillation: 4 A f for A sin(2 pi f t) well below the rate); NaN for an empty window."""
+    _, yc = resample_mean(t, y, rate, t0, t1)
+    if len(yc) < 2:
+        return float("nan")
+    return float(np.abs(np.diff(yc)).sum() / (t1 - t0))
