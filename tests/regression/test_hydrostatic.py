@@ -48,18 +48,15 @@ def test_hydrostatic_coarse(tmp_out):
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="known: with the adjoint wall pair (wall_divergence = body) and pair "
-                   "collisions (collision_distance = 0.8), the configuration of the violent cases, a resting tank "
+                   reason="known: with the defaults (the adjoint wall pair and pair collisions) a resting tank "
                    "whose particles get a 0.02 m/s random velocity does not blow up (total energy below its start "
                    "from 0.1 s on) but gains 0.0004 J = 25 % of its initial kinetic energy (0.0016 J) in the first "
                    "0.033 s, against the 10 % allowed (measured); see docs/stability.md")
 def test_perturbed_resting_tank_gains_no_energy(tmp_out):
     """A closed system with only viscous dissipation cannot gain energy: after random particle velocities of
     rms 0.02 m/s the total (kinetic + potential) energy must stay below its initial value plus 10 % of the
-    initial kinetic energy (the margin covers the kinetic energy the first projection may move around). Run
-    with the adjoint wall pair and pair collisions, the scheme of the violent cases."""
-    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.3, velocity_noise=0.02, wall_divergence="body",
-                   collision_distance=0.8)
+    initial kinetic energy (the margin covers the kinetic energy the first projection may move around)."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.3, velocity_noise=0.02)
     res = sim.run()
     ke, pe = res.probe_values["fluid_ke"], res.probe_values["fluid_pe"]
     e = ke + pe

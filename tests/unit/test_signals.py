@@ -6,6 +6,8 @@ import pytest
 
 from tisph.signals import resample_mean, total_variation_rate
 
+pytestmark = pytest.mark.unit
+
 
 def test_total_variation_of_a_sine_is_four_amplitudes_per_period():
     # A sin(2 pi f t): total variation 4 A per period; at f = 20 Hz sampled at 20 kHz, resampled to 1 kHz, the

@@ -7,6 +7,8 @@ import pytest
 from cases.sloshing import amplitude_and_phase, linear_elevation, natural_frequency
 from tisph.motion import Harmonic, Motion
 
+pytestmark = pytest.mark.unit
+
 L, H, G = 0.4, 0.15, 9.81
 
 
