@@ -58,7 +58,7 @@ class ISPHScheme:
         self.predictor = Predictor(ps, grid, prm, self.dt_f, self.bodies, self.les, friction)
         self.ppe = PPEAssembly(ps, grid, prm, self.dt_f, self.walls, self.predictor)
         self.corrector = Corrector(ps, grid, prm, self.dt_f, self.walls, self.guard, self.predictor, self.shifting)
-        self.collisions = PairCollisions(ps, grid, prm, self.dt_f, self.predictor.vs)
+        self.collisions = PairCollisions(ps, grid, prm, self.dt_f, self.predictor.vs, self.guard)
         self.books = FluidBookkeeping(ps, grid, prm)
         self.t = 0.0
         self.step_count = 0

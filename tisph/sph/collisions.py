@@ -3,7 +3,10 @@
 Two fluid particles closer than ``collision_distance`` d0 that approach each other lose their relative normal
 speed (restitution 0): each takes half of it, which conserves momentum and only removes kinetic energy. On a
 lattice (nearest neighbour d0) it never acts. It resists *pairing* (two particles closing to 0.3-0.6 d0 with
-one pressure between them, which the difference gradient cannot separate).
+one pressure between them, which the difference gradient cannot separate). The wall guard
+(:mod:`tisph.boundary.guard`) then limits the collided velocity as it limits the corrected one: a collision
+must not throw a particle into a wall (a jet at 5 m/s into a box's corner or onto a block's edge put 1-11
+particles behind the wall surface at d0 = 0.01 without it, `tests/regression/test_jets.py`).
 """
 import taichi as ti
 
@@ -12,10 +15,10 @@ from ..kinds import FLUID
 
 @ti.data_oriented
 class PairCollisions:
-    def __init__(self, ps, grid, prm, dt_f, scratch):
+    def __init__(self, ps, grid, prm, dt_f, scratch, guard):
         """``scratch``: a vector field of the particle capacity the kernel may overwrite (the predictor's v*,
-        no longer needed after the correction)."""
-        self.ps, self.grid, self.dt_f, self.vc = ps, grid, dt_f, scratch
+        no longer needed after the correction); ``guard``: the scheme's :class:`tisph.boundary.WallGuard`."""
+        self.ps, self.grid, self.dt_f, self.vc, self.guard = ps, grid, dt_f, scratch, guard
         self.h = prm.h
         self.r = float(prm.collision_distance) * prm.d0
         self.on = self.r > 0.0
@@ -38,7 +41,7 @@ class PairCollisions:
             if self.ps.kind[i] == FLUID:
                 acc = ti.Struct(dv=ti.Vector([0.0, 0.0, 0.0]))
                 self.grid.for_each_neighbor(i, self._pair, acc)
-                self.vc[i] = self.ps.v[i] + acc.dv
+                self.vc[i] = self.guard.limit(i, self.ps.v[i] + acc.dv)
         for i in range(n):
             if self.ps.kind[i] == FLUID:
                 vc = self.vc[i]
