@@ -47,21 +47,19 @@ def test_hydrostatic_coarse(tmp_out):
     assert (ke + pe).max() - (ke[0] + pe[0]) < 1e-3 * pe[0]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="known: with the defaults (the adjoint wall pair and pair collisions) a resting tank "
-                   "whose particles get a 0.02 m/s random velocity does not blow up (total energy below its start "
-                   "from 0.1 s on) but gains 0.0004 J = 25 % of its initial kinetic energy (0.0016 J) in the first "
-                   "0.033 s, against the 10 % allowed (measured); see docs/stability.md")
 def test_perturbed_resting_tank_gains_no_energy(tmp_out):
     """A closed system with only viscous dissipation cannot gain energy: after random particle velocities of
     rms 0.02 m/s the total (kinetic + potential) energy must stay below its initial value plus 10 % of the
-    initial kinetic energy (the margin covers the kinetic energy the first projection may move around)."""
-    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=0.3, velocity_noise=0.02)
+    initial kinetic energy (the margin covers the kinetic energy the first projection may move around), and
+    the kinetic energy must have decayed after 1 s. Without the numerical viscosity (kappa = 0) the tank
+    gains 6.5 times its initial kinetic energy by t = 2 s (docs/stability.md)."""
+    sim = make_sim(Hydrostatic, tmp_out, d0=0.02, t_end=1.0, velocity_noise=0.02)
     res = sim.run()
     ke, pe = res.probe_values["fluid_ke"], res.probe_values["fluid_pe"]
     e = ke + pe
     assert res.summary["status"] == "ok", res.summary.get("reason")
     assert e.max() - e[0] < 0.1 * ke[0]
+    assert ke[-1] < 0.1 * ke[0]
 
 
 def test_snapshots_open_and_match_particles(tmp_out):

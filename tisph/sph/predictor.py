@@ -1,8 +1,13 @@
 """The predictor (thesis 2.26) and the divergence of the predicted velocity (2.34).
 
 v*_i = v^n_i + dt (nu_e lap(v)_i + g) with Morris' Laplacian (2.35) over fluid and wall neighbours, nu_e =
-nu + nu_T (2.43) with the Smagorinsky eddy viscosity when LES is on (a wall particle takes the eddy viscosity
-of the fluid particle it faces), plus the wall shear of the wall model where it is on.
+nu + nu_num + nu_T (2.43) with the Smagorinsky eddy viscosity when LES is on (a wall particle takes the eddy
+viscosity of the fluid particle it faces), plus the wall shear of the wall model where it is on.
+
+nu_num = ``numerical_viscosity`` h^2 / dt is the scheme's own damping of particle-scale motion: a diffusion
+number per step, so that it acts on the particle scale as strongly at every resolution and vanishes like h
+(with dt ~ h) on the resolved flow. Without it the projection feeds a particle-scale motion in a resting tank
+until it saturates at ~0.04 m/s (docs/stability.md).
 
 div(v*)_i = sum_j m_j (v*_j - v*_i).grad W_ij / (rho0 lambda) over fluid and wave-maker cell neighbours
 (2.34); the walls enter the PPE through the Neumann term only, unless the adjoint wall pair is on
@@ -25,6 +30,7 @@ class Predictor:
         self.h = prm.h
         self.rho0 = prm.rho0
         self.nu = float(prm.nu)
+        self.kappa = float(prm.numerical_viscosity)
         self.g = ti.Vector(list(prm.gravity), dt=f)
         self.eta2 = 1.0e-4 * prm.h ** 2
         self.lam = lattice_gradient_moment(prm.h_factor)
@@ -36,8 +42,8 @@ class Predictor:
 
     @ti.func
     def _viscous(self, i, j, acc: ti.template()):
-        """Morris (2.35) with rho_i = rho_j = rho0; nu_e = nu + nu_T (2.43); the wall model's shear."""
-        nu = self.nu
+        """Morris (2.35) with rho_i = rho_j = rho0; nu_e = nu + nu_num + nu_T (2.43); the wall model's shear."""
+        nu = acc.nu0
         xij = self.ps.x[i] - self.ps.x[j]
         r = xij.norm()
         nu_ij = 2.0 * nu
@@ -77,7 +83,8 @@ class Predictor:
         dt = self.dt_f[None]
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                acc = ti.Struct(lap=ti.Vector([0.0, 0.0, 0.0]), nu_i=self.nu)
+                nu0 = self.nu + self.kappa * self.h * self.h / dt
+                acc = ti.Struct(lap=ti.Vector([0.0, 0.0, 0.0]), nu_i=nu0, nu0=nu0)
                 if ti.static(self.has_les):
                     acc.nu_i += self.les.nu_t[i]
                 self.grid.for_each_neighbor(i, self._viscous, acc)
