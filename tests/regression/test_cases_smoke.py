@@ -34,6 +34,8 @@ ARGS = {
     "bunny_static": ["--d0", "0.025", "--t-end", "0.003"],               # 12 x 12 x 10 d0
     "bunny_gates": ["--d0", "0.02", "--t-end", "0.003", "--set", "average_window=0.002"],   # dt 0.05 d0 = 1e-3
     "dambreak_lobovsky": ["--d0", "0.03", "--t-end", "0.007"],           # dt 0.075 d0 = 2.25e-3
+    "sloshing": ["--d0", "0.02", "--t-end", "0.003", "--set", "W=0.06", "--set", "H=0.16",
+                 "--set", "gauge_x=0.06"],                               # 8 d0 deep, dt 1e-3
     "vwm_channel": ["--d0", "0.05", "--t-end", "0.003"],                 # 4 d0 deep, dt 1e-3
     "wavemaker_reference": ["--d0", REF_D0, "--t-end", "0.06"],          # dt 0.01; record every 0.02 s
     "vwm_coupling": ["--d0", REF_D0, "--t-end", "0.03"],                 # reads the reference (below)
