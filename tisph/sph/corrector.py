@@ -27,6 +27,8 @@ class Corrector:
         self.lam = lattice_gradient_moment(prm.h_factor)
         self.corrected_gradient = prm.pressure_gradient == "corrected"
         self.pair_gradient = prm.adjoint_walls()
+        # with pair collisions the predictor's v* field holds the displacement velocity (tisph.sph.collisions)
+        self.collided = float(prm.collision_distance) > 0.0
         self.stats = ti.field(dtype=backend.float_type(), shape=3)   # 0 max speed, 1 NaN count, 2 largest shift
 
     @ti.func
@@ -76,11 +78,15 @@ class Corrector:
     @ti.kernel
     def advect(self, n: ti.i32) -> ti.types.vector(3, float):
         """x^{n+1} = x^n + dt v^{n+1} (2.29), plus the particle shift where shifting is on; returns the step's
-        (max speed, NaN count, largest shift)."""
+        (max speed, NaN count, largest shift). After pair collisions v^{n+1} is the collided velocity limited
+        by the wall guard (:mod:`tisph.sph.collisions`)."""
         dt = self.dt_f[None]
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                dx = dt * self.ps.v[i]                                         # (2.29)
+                vel = self.ps.v[i]
+                if ti.static(self.collided):
+                    vel = self.predictor.vs[i]
+                dx = dt * vel                                                  # (2.29)
                 if ti.static(self.shifting.on):
                     ds = self.shifting.displacement(i, dt)
                     ti.atomic_max(self.stats[2], ds[3])
