@@ -8,7 +8,7 @@ particle into a wall: for a particle whose velocity a collision changed, the ste
 velocity limited by the wall guard (:mod:`tisph.boundary.guard`), while the velocity itself is left to the next
 step's guard (a jet at 5 m/s into a box's corner or onto a block's edge put 1-11 particles behind the wall
 surface at d0 = 0.01 without it, `tests/regression/test_jets.py`; limiting the velocity as well moved the dam
-break's sensor-2 peak from 2.3 to 3.8 at d0 = 0.01).
+break's sensor-2 peak from 3.1 to 3.8 at d0 = 0.01).
 """
 import taichi as ti
 
