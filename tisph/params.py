@@ -34,7 +34,7 @@ class ISPHParams:
     t_end: float = 1.0            # s; a case may default to 0 = derived by its ``auto_t_end()``
     rho0: float = 1000.0          # kg/m^3, water
     nu: float = 1.0e-6            # m^2/s, water at 20 C
-    numerical_viscosity: float = 0.003  # kappa: nu_num = kappa h^2/dt damps particle-scale motion (0 = none)
+    numerical_viscosity: float = 0.002  # kappa: nu_num = kappa h^2/dt damps particle-scale motion (0 = none)
     g: float = 9.81               # m/s^2, acting along -z
     h_factor: float = 1.2         # h = h_factor d0: 3 lattice layers in the support 2h
     alpha: float = 0.01           # relaxation of the density-invariance source (2.47): drift control, no noise
