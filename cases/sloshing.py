@@ -175,6 +175,7 @@ class Sloshing(Case):
             out["eta_amplitude_theory"] = float(0.5 * np.ptp(ref[win]))
             out["eta_amplitude_rel_error"] = amp
             out["eta_phase_error"] = lag
+            out["eta_mean_offset"] = float(np.mean(eta[win] - ref[win]))     # m: a drift of the mean level
         e = np.asarray(run.probe_values["fluid_ke"]) + np.asarray(run.probe_values["fluid_pe"])
         if len(e):
             # the energy the water gains against the potential energy of its whole mass lifted by H: a wave

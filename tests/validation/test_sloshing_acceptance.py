@@ -21,9 +21,8 @@ def _run(tmp_path, *args):
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="known: the gauge follows the theory for 2.5 s, then the self-excited particle-scale motion "
-                   "of the scheme (docs/stability.md) grows to +-5 mm, three times the forced response: amplitude "
-                   "+216 %, phase 0.004 (measured); see docs/validation/sloshing.md")
+                   reason="known: amplitude +18 % against the 10 % bound (phase 0.009 of a period meets its 5 %): "
+                   "the gauge's mean level rises 0.8 mm over the run (measured); see docs/validation/sloshing.md")
 def test_sloshing_below_resonance_follows_linear_theory(tmp_path):
     # omega = 0.6 omega_1, A = 0.005 m (linear: k eta ~ 0.02), 5 periods after a three-period ramp (3.94 s)
     s = _run(tmp_path, "--set", "amplitude=0.005", "--set", "ramp=3.94")
