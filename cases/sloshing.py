@@ -150,11 +150,15 @@ class Sloshing(Case):
         return [Probe("eta", (p.gauge_x, p.W / 2, 0.0), "elevation", z_range=(0.0, p.tank_height))]
 
     def _series(self, run):
+        """(t, gauge elevation, linear theory at the gauge); the theory's integration is done once per run."""
+        if getattr(self, "_series_of", (None,))[0] is run:
+            return self._series_of[1]
         p = self.params
         t = np.asarray(run.probe_t)
         eta = np.asarray(run.probe_values["eta"]) - p.H
         xg = p.gauge_x - np.array([self.motion.state(float(tt))[0][0] for tt in t])   # tank frame
         ref = linear_elevation(self.motion, p.L, p.H, p.g, xg, t)
+        self._series_of = (run, (t, eta, ref))
         return t, eta, ref
 
     def metrics(self, run):

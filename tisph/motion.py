@@ -20,6 +20,15 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def _unit(direction, kind: str) -> tuple:
+    """``direction`` scaled to unit length (a motion's axis)."""
+    d = np.asarray(direction, float)
+    nrm = np.linalg.norm(d)
+    if nrm == 0:
+        raise ValueError(f"{kind} motion: direction must be non-zero")
+    return tuple(d / nrm)
+
+
 class Motion:
     """Base class: ``state(t) -> (displacement, velocity, acceleration)``."""
 
@@ -104,11 +113,9 @@ class Sinusoidal(Motion):
     direction: tuple = (1.0, 0.0, 0.0)
 
     def __post_init__(self):
-        d = np.asarray(self.direction, float)
-        nrm = np.linalg.norm(d)
-        if nrm == 0 or self.omega <= 0:
-            raise ValueError("Sinusoidal motion: direction must be non-zero and omega positive")
-        self.direction = tuple(d / nrm)
+        if self.omega <= 0:
+            raise ValueError("Sinusoidal motion: omega must be positive")
+        self.direction = _unit(self.direction, "Sinusoidal")
 
     def state(self, t):
         e = np.array(self.direction)
@@ -130,11 +137,9 @@ class Harmonic(Motion):
     direction: tuple = (1.0, 0.0, 0.0)
 
     def __post_init__(self):
-        d = np.asarray(self.direction, float)
-        nrm = np.linalg.norm(d)
-        if nrm == 0 or self.omega <= 0 or self.ramp < 0:
-            raise ValueError("Harmonic motion: direction must be non-zero, omega positive and ramp >= 0")
-        self.direction = tuple(d / nrm)
+        if self.omega <= 0 or self.ramp < 0:
+            raise ValueError("Harmonic motion: omega must be positive and ramp >= 0")
+        self.direction = _unit(self.direction, "Harmonic")
 
     def _r(self, t):
         """(r, r', r'') of the ramp."""
