@@ -20,7 +20,7 @@ import numpy as np
 import taichi as ti
 
 from .. import backend
-from ..kernels import cubic_dwdr, cubic_w
+from ..kernels import cubic_dwdr, cubic_w, lattice_neighbor_count
 from ..kinds import FLUID, VWM, WALL
 
 
@@ -38,8 +38,10 @@ class PPEAssembly:
         self.cell_pressure = walls.cell_pressure
         self.alpha_share = ti.field(dtype=backend.float_type(), shape=ps.capacity)
         self.alpha_share.fill(1.0)
-        # CSR buffers (host arrays the kernels fill in place; grown on demand)
-        self._alloc(max(1, ps.capacity), max(1, ps.capacity) * 60)
+        # CSR buffers (host arrays the kernels fill in place): one row per fluid particle, a lattice's
+        # neighbour count per row; assemble() grows them when the wave maker adds fluid or a row is longer
+        rows = max(1, ps.count(FLUID))
+        self._alloc(rows, rows * (lattice_neighbor_count(prm.h_factor) + 1))
 
     def _alloc(self, nrows, nnz):
         self.indptr = np.zeros(nrows + 1, dtype=np.int32)

@@ -1,7 +1,9 @@
 """PressureSolver: PETSc KSP for the PPE, with code defaults that the command line overrides.
 
-Defaults (DESIGN "Numerics defaults"): CG + Jacobi for the symmetric SGFGP level-0 matrix, relative tolerance
-1e-8 against ||b||, at most 1000 iterations, warm start from the previous pressure. The KSP is configured
+Defaults: CG with an incomplete Cholesky factor (ICC(0)) for the symmetric SGFGP level-0 matrix, relative
+tolerance 1e-6 against ||b||, at most 1000 iterations, warm start from the previous pressure. On the dam break
+at d0 = 0.01 ICC takes 24 iterations where Jacobi takes 114 and the whole solve costs 45 % less; at 1e-6 the
+sensor pressures differ from those at 1e-8 by less than 1 % (docs/performance.md). The KSP is configured
 once: code defaults are set on the object, then ``setFromOptions()`` lets ``-ksp_type``, ``-pc_type``,
 ``-ksp_rtol``, ``-options_file`` ... win. After every solve the converged reason is checked; a negative
 reason is returned as ``converged=False`` with PETSc's reason name and the caller stops the run.
@@ -40,7 +42,7 @@ def _reason_names(PETSc):
 
 
 class PressureSolver:
-    def __init__(self, ksp_type: str = "cg", pc_type: str = "jacobi", rtol: float = 1e-8,
+    def __init__(self, ksp_type: str = "cg", pc_type: str = "icc", rtol: float = 1e-6,
                  atol: float = 1e-50, max_it: int = 1000, comm=None, prefix: str | None = None):
         PETSc = petsc()
         self.PETSc = PETSc

@@ -122,7 +122,7 @@ class Simulation:
         margin = 2.0 * cfg.support
         self.grid = NeighborGrid(self.ps, box_lo - margin, box_hi + margin,
                                  cfg.support, default_max_neighbors(cfg.h_factor))
-        defaults = dict(ksp_type="cg", pc_type="jacobi") if cfg.sgfgp_level == 0 else \
+        defaults = dict(ksp_type="cg", pc_type="icc") if cfg.sgfgp_level == 0 else \
             dict(ksp_type="bcgs", pc_type="ilu")
         defaults.update(solver_defaults or {})
         self.solver = PressureSolver(**defaults)
@@ -390,12 +390,18 @@ class Simulation:
         return res
 
     def _memory_per_particle(self, n):
-        ps_b = self.ps.nbytes_per_particle()
-        nbr_b = 4 * self.grid.max_neighbors
-        ppe = self.scheme.ppe
-        csr_b = (ppe.indices.nbytes + ppe.data.nbytes + ppe.indptr.nbytes + ppe.b.nbytes + ppe.x0.nbytes) / max(1, n)
-        sch_b = (3 + 1) * 8
-        return float(ps_b + nbr_b + csr_b + sch_b)
+        """Bytes per live particle of everything the run allocated (Taichi fields, NumPy buffers, PETSc's own
+        factor matrices), summed from the allocations (:mod:`tisph.io.memory`)."""
+        return float(sum(self.memory_bytes().values()) / max(1, n))
+
+    def memory_bytes(self) -> dict:
+        """Allocated bytes by owner: ``ps`` (particle properties), ``grid`` (cells, neighbour lists), ``scheme``
+        (the step's scratch and the PPE buffers), ``probes`` and ``petsc``."""
+        from ..io.memory import allocated_bytes, petsc_matrix_bytes
+        out = allocated_bytes({"ps": self.ps, "grid": self.grid, "scheme": self.scheme,
+                               "probes": [self.probe_set, self.recorders, self.vwm]})
+        out["petsc"] = petsc_matrix_bytes(self.solver.ksp)
+        return out
 
     def _write_probes(self, t, values):
         write_probes(os.path.join(self.out_dir, "probes.csv"), t, values)
