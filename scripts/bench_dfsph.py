@@ -3,6 +3,7 @@ particle count, on this machine, in one invocation.
 
     python scripts/bench_dfsph.py --splash-python /path/to/venv/bin/python [--d0 0.01] [--t-end 0.4]
                                   [--threads 2] [--out DIR] [--tisph-args "-ksp_rtol 1e-5"]
+                                  [--variant "jacobi=-pc_type jacobi -ksp_rtol 1e-8" ...]
 
 SPlisHSPlasH (pip ``pysplishsplash``) lives in its own virtual environment, given by ``--splash-python``
 (``python -m venv V && V/bin/pip install pysplishsplash``). On Debian 12 its wheel crashes at import unless
@@ -122,6 +123,9 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join("runs", "bench_dfsph"))
     ap.add_argument("--tisph-args", default="", help="extra scripts/run.py arguments for tisph, e.g. PETSc "
                     "options: \"-ksp_rtol 1e-5\"")
+    ap.add_argument("--variant", action="append", default=[], metavar="NAME=ARGS",
+                    help="also time tisph with these scripts/run.py arguments (repeatable), e.g. "
+                    "\"jacobi=-pc_type jacobi -ksp_rtol 1e-8\"; every variant runs in the same invocation")
     a = ap.parse_args(argv)
     if not os.path.isfile(a.splash_python):
         print(f"error: --splash-python {a.splash_python} does not exist", file=sys.stderr)
@@ -141,9 +145,21 @@ def main(argv=None):
         return 2
     os.makedirs(a.out, exist_ok=True)
     os.environ["OMP_NUM_THREADS"] = str(a.threads)
-    print(f"tisph dambreak_lobovsky d0 = {a.d0}, t = 0..{a.t_end} s, {a.threads} threads ...", flush=True)
-    ours = run_tisph(a.d0, a.t_end, a.threads, os.path.join(a.out, "tisph"), a.tisph_args.split())
-    ours["args"] = a.tisph_args
+    variants = [("tisph", a.tisph_args)]
+    for v in a.variant:
+        name, sep, args = v.partition("=")
+        if not sep or not name.strip():
+            print(f"error: --variant {v!r} must be NAME=ARGS", file=sys.stderr)
+            return 2
+        variants.append((name.strip(), args))
+    runs = []
+    for name, args in variants:
+        print(f"tisph ({name}) dambreak_lobovsky d0 = {a.d0}, t = 0..{a.t_end} s, {a.threads} threads ...", flush=True)
+        r = run_tisph(a.d0, a.t_end, a.threads, os.path.join(a.out, f"tisph_{name}"), args.split())
+        r["code"] = f"tisph ISPH ({name})" if name != "tisph" else "tisph ISPH"
+        r["args"] = args
+        runs.append(r)
+    ours = runs[0]
     # DFSPH's block fill (denseMode 0) puts (n - 1) particles on n spacings: match tisph's fluid count on
     # runs of one step (the fill is a lattice, so the count moves in steps: keep the closest of a few radii),
     # then one timed run
@@ -160,26 +176,32 @@ def main(argv=None):
     print(f"DFSPH particle radius {radius:.5g} m ({best[1]} fluid particles) ...", flush=True)
     theirs = run_splash(a.splash_python, os.path.join(a.out, "dfsph"), box, radius, a.t_end)
     rows = []
-    for r in (ours, theirs):
+    for r in (*runs, theirs):
         r["wall_s_per_simulated_s"] = r["run_s"] / r["t_end"]
         r["particle_steps_per_s"] = r["fluid_particles"] * r["steps"] / r["run_s"]
         rows.append(r)
+    for r in runs:
+        r["over_dfsph"] = r["wall_s_per_simulated_s"] / theirs["wall_s_per_simulated_s"]
     res = {"threads": a.threads, "d0": a.d0, "t_end": a.t_end, "rows": rows,
-           "tisph_over_dfsph_wall_per_simulated_s": ours["wall_s_per_simulated_s"] / theirs["wall_s_per_simulated_s"]}
+           "tisph_over_dfsph_wall_per_simulated_s": ours["over_dfsph"]}
     with open(os.path.join(a.out, "bench_dfsph.json"), "w") as f:
         json.dump(res, f, indent=1)
     lines = ["| code | fluid particles | steps | mean dt (s) | loop wall (s) | wall s per simulated s | "
-             "particle-steps/s |", "|---|---|---|---|---|---|---|"]
+             "particle-steps/s | / DFSPH | KSP its |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        its = r.get("ksp_mean_its")
         lines.append(f"| {r['code']} | {r['fluid_particles']} | {r['steps']:.0f} | {r['mean_dt']:.3g} | "
-                     f"{r['run_s']:.1f} | {r['wall_s_per_simulated_s']:.0f} | {r['particle_steps_per_s']:.3g} |")
+                     f"{r['run_s']:.1f} | {r['wall_s_per_simulated_s']:.0f} | {r['particle_steps_per_s']:.3g} | "
+                     f"{r['over_dfsph']:.2f} | {'' if its is None else f'{its:.1f}'} |" if "over_dfsph" in r else
+                     f"| {r['code']} | {r['fluid_particles']} | {r['steps']:.0f} | {r['mean_dt']:.3g} | "
+                     f"{r['run_s']:.1f} | {r['wall_s_per_simulated_s']:.0f} | {r['particle_steps_per_s']:.3g} | | |")
     lines.append("")
     lines.append(f"tisph / DFSPH wall time per simulated second: "
                  f"{res['tisph_over_dfsph_wall_per_simulated_s']:.2f} ({a.threads} threads, t = 0..{a.t_end} s)")
-    if "time_per_phase_s" in ours:
-        tot = sum(ours["time_per_phase_s"].values())
-        lines.append("tisph phases: " + ", ".join(f"{k} {100 * v / tot:.0f} %" for k, v in
-                                                  ours["time_per_phase_s"].items() if v > 0))
+    for r in runs:
+        tot = sum(r["time_per_phase_s"].values())
+        lines.append(f"{r['code']} phases: " + ", ".join(f"{k} {100 * v / tot:.0f} %" for k, v in
+                                                         r["time_per_phase_s"].items() if v > 0))
     text = "\n".join(lines)
     with open(os.path.join(a.out, "bench_dfsph.md"), "w") as f:
         f.write(text + "\n")

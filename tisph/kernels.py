@@ -19,26 +19,24 @@ SUPPORT = 2.0  # support radius in units of h
 
 @ti.func
 def cubic_w(r, h):
-    q = r / h
-    sigma = 1.0 / (math.pi * h * h * h)
-    w = 0.0
-    if q < 1.0:
-        w = sigma * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-    elif q < 2.0:
-        w = sigma * 0.25 * (2.0 - q) ** 3
-    return w
+    """The cubic spline W(r, h) = sigma [(2 - q)+^3 / 4 - (1 - q)+^3], q = r / h, sigma = 1 / (pi h^3): the
+    truncated-power form has no branch, which a neighbour loop pays for with a misprediction at every other
+    neighbour (q < 1 or not): 13 ns an evaluation against 2 ns (docs/performance.md)."""
+    rh = 1.0 / h
+    q = r * rh
+    a = ti.max(2.0 - q, 0.0)
+    b = ti.max(1.0 - q, 0.0)
+    return rh * rh * rh * (1.0 / math.pi) * (0.25 * a * a * a - b * b * b)
 
 
 @ti.func
 def cubic_dwdr(r, h):
-    q = r / h
-    sigma = 1.0 / (math.pi * h * h * h * h)
-    dw = 0.0
-    if q < 1.0:
-        dw = sigma * (-3.0 * q + 2.25 * q * q)
-    elif q < 2.0:
-        dw = -sigma * 0.75 * (2.0 - q) ** 2
-    return dw
+    """dW/dr = sigma / h [3 (1 - q)+^2 - 3/4 (2 - q)+^2], branch-free as :func:`cubic_w`."""
+    rh = 1.0 / h
+    q = r * rh
+    a = ti.max(2.0 - q, 0.0)
+    b = ti.max(1.0 - q, 0.0)
+    return rh * rh * rh * rh * (1.0 / math.pi) * (3.0 * b * b - 0.75 * a * a)
 
 
 def cubic_w_np(r, h):

@@ -25,17 +25,14 @@ class Bodies:
 
     @ti.func
     def velocity(self, j):
-        vb = ti.Vector([0.0, 0.0, 0.0])
-        if self.ps.body[j] >= 0:
-            vb = self.v[self.ps.body[j]]
-        return vb
+        """Velocity of particle j's body (zero for a fixed wall); a select, as the neighbour loops want."""
+        b = self.ps.body[j]
+        return ti.select(b >= 0, self.v[ti.max(b, 0)], ti.Vector([0.0, 0.0, 0.0]))
 
     @ti.func
     def acceleration(self, j):
-        ab = ti.Vector([0.0, 0.0, 0.0])
-        if self.ps.body[j] >= 0:
-            ab = self.a[self.ps.body[j]]
-        return ab
+        b = self.ps.body[j]
+        return ti.select(b >= 0, self.a[ti.max(b, 0)], ti.Vector([0.0, 0.0, 0.0]))
 
     @ti.kernel
     def _translate(self, n: ti.i32):

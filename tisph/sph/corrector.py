@@ -41,9 +41,10 @@ class Corrector:
         V = self.ps.m[j] / self.rho0
         pj = self.ps.p[j]
         if ti.static(self.pair_gradient):
-            if self.ps.kind[j] == WALL:
-                # the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) (3.12), as in the PPE
-                pj = self.ps.p[i] + self.rho0 * self.walls.neumann(i, j).dot(self.ps.x[j] - self.ps.x[i])
+            # the level-0 pair closure p_j = p_i + rho0 f.(x_j - x_i) (3.12) for a wall neighbour, as in the PPE;
+            # a select, not a branch: the kinds of a particle's neighbours follow no pattern a predictor learns
+            pj = ti.select(self.ps.kind[j] == WALL,
+                           self.ps.p[i] - self.rho0 * self.walls.neumann(i, j).dot(xij), pj)
         acc.gsym += V * (self.ps.p[i] + pj) * gradW                    # (2.33), rho = rho0
         if ti.static(self.corrected_gradient):
             acc.gdif += V * (pj - self.ps.p[i]) * gradW

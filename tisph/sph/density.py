@@ -46,13 +46,14 @@ class DensityAndSurface:
         h = self.h
         xij = self.ps.x[i] - self.ps.x[j]
         r = xij.norm()
+        kj = self.ps.kind[j]
         acc.rho += self.ps.m[j] * cubic_w(r, h)
-        if self.ps.kind[j] == FLUID:
-            acc.nfl += 1
-        if self.ps.kind[j] != WALL or self.walls.wet[j] == 1:
-            acc.count += 1
-            if r > 1e-12 * h:
-                acc.c += self.ps.m[j] / self.rho0 * cubic_dwdr(r, h) * xij / r
+        # selects, not branches, on the neighbour's kind (a neighbour loop mispredicts them; docs/performance.md)
+        acc.nfl += ti.select(kj == FLUID, 1, 0)
+        counts = (kj != WALL) | (self.walls.wet[j] == 1)
+        acc.count += ti.select(counts, 1, 0)
+        acc.c += ti.select(counts & (r > 1e-12 * h),
+                           self.ps.m[j] / self.rho0 * cubic_dwdr(r, h) / ti.max(r, 1e-12 * h), 0.0) * xij
 
     @ti.kernel
     def update(self, n: ti.i32):

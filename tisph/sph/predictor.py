@@ -48,35 +48,31 @@ class Predictor:
         r = xij.norm()
         nu_ij = 2.0 * nu
         if ti.static(self.has_les):
-            nu_ij = 2.0 * acc.nu_i
-            if self.ps.kind[j] == FLUID:
-                nu_ij = 2.0 * nu + self.les.nu_t[i] + self.les.nu_t[j]
+            nu_ij = ti.select(self.ps.kind[j] == FLUID, 2.0 * nu + self.les.nu_t[i] + self.les.nu_t[j],
+                              2.0 * acc.nu_i)
         F = r * cubic_dwdr(r, self.h) / (r * r + self.eta2)
         acc.lap += self.ps.m[j] * (nu_ij / self.rho0) * F * (self.ps.v[i] - self.ps.v[j])
         if ti.static(self.has_friction):
-            if self.ps.kind[j] == WALL:
-                acc.lap += self.friction.acceleration(i, j, xij, r)
+            acc.lap += self.friction.acceleration(i, j, xij, r)
 
     @ti.func
     def _divergence(self, i, j, acc: ti.template()):
         """Neighbour j's term of div(v*)_i (2.34): fluid and cells, and with the adjoint pair the walls."""
         kj = self.ps.kind[j]
-        use = kj == FLUID or kj == VWM
-        pair = 0
+        # every neighbour is summed, those that do not enter with a zero weight: selects, not branches
+        # (a neighbour loop mispredicts branches on the kinds; docs/performance.md)
+        use = (kj == FLUID) | (kj == VWM)
+        vj = self.vs[j]
         if ti.static(self.adjoint):
-            if kj == WALL:
-                pair = 1
-        if use or pair == 1:
+            # adjoint wall pair: the wall neighbour moves with the body
             dt = self.dt_f[None]
-            xij = self.ps.x[i] - self.ps.x[j]
-            r = xij.norm()
-            gradW = cubic_dwdr(r, self.h) * xij / ti.max(r, 1e-12 * self.h)
-            dvj = self.vs[j] - self.vs[i]
-            if pair == 1:
-                # adjoint wall pair: the wall neighbour moves with the body
-                vsw = self.bodies.velocity(j) + dt * (self.g - 0.5 * self.bodies.acceleration(j))
-                dvj = vsw - self.vs[i]
-            acc.dv += self.ps.m[j] * dvj.dot(gradW)
+            wall = kj == WALL
+            use |= wall
+            vj = ti.select(wall, self.bodies.velocity(j) + dt * (self.g - 0.5 * self.bodies.acceleration(j)), vj)
+        xij = self.ps.x[i] - self.ps.x[j]
+        r = xij.norm()
+        gradW = cubic_dwdr(r, self.h) / ti.max(r, 1e-12 * self.h) * xij
+        acc.dv += ti.select(use, self.ps.m[j], 0.0) * (vj - self.vs[i]).dot(gradW)
 
     @ti.kernel
     def predict(self, n: ti.i32):
