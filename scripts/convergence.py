@@ -3,13 +3,15 @@
 
     python scripts/convergence.py CASE --d0 0.02 0.01 [--variant "NAME: PETSc options" ...] [--rtol 1e-6 1e-8]
                                   [--set NAME=VALUE ...] [--t-end S] [--threads N] [--out DIR] [--metric NAME]
-                                  [--resume]
+                                  [--resume] [--compare LABEL=SWEEP.csv ...] [--reference LABEL=SECONDS ...]
 
 Each configuration is a separate ``scripts/run.py`` process (clean PETSc options), its summary.json is read
 back, and the sweep writes into ``--out`` (default ``sweeps/CASE-<timestamp>``): ``sweep.csv`` (one row per
 run: d0, variant, rtol, status, wall time, particle-steps/s, KSP iterations, every metric), ``sweep.md`` (a
 markdown table) and ``speed_vs_error.png`` (the chosen error metric against wall time, one curve per
-variant and tolerance). Default variant: ``cg_jacobi: -options_file solvers/cg_jacobi.opts``.
+variant and tolerance). Default variant: ``default:`` (the code's solver defaults). ``--compare`` draws the
+rows of another sweep's sweep.csv as one more curve (another commit of the code, say); ``--reference`` a
+vertical line at a wall time (another code's run of the same scene).
 ``--resume`` keeps the runs of an earlier (interrupted) sweep in the same ``--out`` whose summary.json was
 written by the same command line (stored as ``command.txt`` next to it) and runs only the missing ones.
 
@@ -41,12 +43,30 @@ def main():
     ap.add_argument("--threads", type=int)
     ap.add_argument("--out")
     ap.add_argument("--metric", help="error metric for the plot (default: the first metric ending in _error or _l2)")
+    ap.add_argument("--compare", action="append", default=[], metavar="LABEL=SWEEP.csv",
+                    help="also draw another sweep's rows (sweep.csv) as a curve")
+    ap.add_argument("--reference", action="append", default=[], metavar="LABEL=SECONDS",
+                    help="a vertical line at this wall time")
     ap.add_argument("--resume", action="store_true", help="reuse finished runs of the same command in --out")
     ap.add_argument("--level0-set", nargs="+", default=[], metavar="NAME=VALUE",
                     help="multi-level cases: also run the Level-0 case alone with each setting")
     args = ap.parse_args()
     variants = []
-    for v in args.variant or ["cg_jacobi: -options_file solvers/cg_jacobi.opts"]:
+    refs, compare = [], []
+    for spec, store in ((args.reference, refs), (args.compare, compare)):
+        for v in spec:
+            label, sep, val = v.rpartition("=")
+            if not sep or not label:
+                print(f"error: expected LABEL=VALUE (got {v!r})", file=sys.stderr)
+                return 2
+            store.append((label, val))
+    try:
+        refs = [(label, float(v)) for label, v in refs]
+        compare = [(label, _read_csv(path)) for label, path in compare]
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for v in args.variant or ["default:"]:
         if ":" not in v:
             print(f'error: --variant expects "NAME: PETSc options" (got {v!r})', file=sys.stderr)
             return 2
@@ -112,7 +132,7 @@ def main():
     metric = args.metric or next((k for k in keys if k.endswith("_error") or k.endswith("_l2")), None)
     _markdown(rows, keys, os.path.join(out, "sweep.md"), args)
     if metric:
-        _plot(rows, metric, os.path.join(out, "speed_vs_error.png"), args.case)
+        _plot(rows, metric, os.path.join(out, "speed_vs_error.png"), args.case, compare, refs)
     print(os.path.join(out, "sweep.md"))
     return 0
 
@@ -183,7 +203,22 @@ def _markdown(rows, keys, path, args):
         fh.write("\n".join(lines) + "\n")
 
 
-def _plot(rows, metric, path, case):
+def _read_csv(path):
+    """Rows of a sweep.csv with numbers as floats."""
+    out = []
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            row = {}
+            for k, v in r.items():
+                try:
+                    row[k] = float(v)
+                except (TypeError, ValueError):
+                    row[k] = v
+            out.append(row)
+    return out
+
+
+def _plot(rows, metric, path, case, compare=(), refs=()):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -200,6 +235,15 @@ def _plot(rows, metric, path, case):
         for r in rs:
             tag = r["variant"][len("Level-0 alone "):].strip("()") if rtol is None else f"d0={r['d0']:g}"
             ax.annotate(tag, (r["wall_time_s"], max(r[metric], 1e-16)), fontsize=7)
+    for label, rs in compare:
+        rs = sorted((r for r in rs if isinstance(r.get(metric), float) and r.get("status") == "ok"),
+                    key=lambda r: r["wall_time_s"])
+        ax.loglog([r["wall_time_s"] for r in rs], [max(r[metric], 1e-16) for r in rs], "^:", label=label)
+        for r in rs:
+            ax.annotate(f"d0={r['d0']:g}", (r["wall_time_s"], max(r[metric], 1e-16)), fontsize=7)
+    for label, sec in refs:
+        ax.axvline(sec, color="k", ls="-.", lw=1)
+        ax.annotate(label, (sec, ax.get_ylim()[1]), fontsize=7, rotation=90, va="top", ha="right")
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel(metric)
     ax.set_title(f"{case}: error against wall time")

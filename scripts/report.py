@@ -133,8 +133,9 @@ def _sweep_runs(command: str, case: str):
             variants[name.strip()] = opts.strip()
             i += 1
         i += 1
-    if not variants:
-        variants = {"cg_jacobi": "-options_file solvers/cg_jacobi.opts"}
+    for name in list(variants) or ["cg_jacobi"]:          # a variant named after a preset in solvers/
+        if not variants.get(name) and os.path.exists(os.path.join(ROOT, "solvers", f"{name}.opts")):
+            variants[name] = f"-options_file solvers/{name}.opts"
     return sets, t_end, threads, variants
 
 
