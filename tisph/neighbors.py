@@ -13,6 +13,10 @@ gets instead the list of all particles within 2h of its SGFGP marker X_J = x_j -
 marker work (wall velocity, wetness, wall pressure) is done once per step and only for the wall band the
 fluid touches.
 
+The fluid particles and the active wall and cell particles are also listed (``fluid``, ``marked``, in index
+order): the kernels that sum over neighbours loop over these lists, because Taichi's CPU range-for gives each
+thread a contiguous share of its range, and the fluid fills a part of the index range only.
+
 Because particles are sorted by cell and the cell ranges are visited in increasing cell id, every
 particle's neighbour list is in increasing index order; the PPE assembly relies on this to emit sorted
 CSR columns.
@@ -65,6 +69,12 @@ class NeighborGrid:
         self.cell_start = ti.field(ti.i32, shape=self.n_cells + 2)
         self.nbr = ti.field(ti.i32, shape=(cap, self.max_neighbors))
         self.active = ti.field(ti.i32, shape=cap)   # non-fluid particle inside some fluid support
+        # the fluid particles and the active wall / cell particles, in index order: the parallel loops run over
+        # these lists, because Taichi's CPU range-for hands each thread one contiguous share of the range, and
+        # the fluid fills a part of a scene's index range only (a dam break on 2 threads ran as on one)
+        self.fluid = ti.field(ti.i32, shape=cap)
+        self.marked = ti.field(ti.i32, shape=cap)
+        self.n_list = ti.field(ti.i32, shape=2)      # 0: fluid, 1: active wall and cell particles
         self.stats = ti.field(ti.i32, shape=4)  # 0 overflow count, 1 max neighbours, 2 out of grid, 3 GONE
         self.n_gone = 0
 
@@ -122,12 +132,19 @@ class NeighborGrid:
         self.stats[0] = 0
         self.stats[1] = 0
         r2max = self.support * self.support
+        self.n_list[0] = 0
+        self.n_list[1] = 0
+        ti.loop_config(serialize=True)
+        for i in range(n):
+            if self.ps.kind[i] == FLUID:
+                self.fluid[self.n_list[0]] = i
+                self.n_list[0] += 1
         for i in range(n):
             self.active[i] = 0
-        for i in range(n):
             if self.ps.kind[i] != FLUID:
                 self.ps.nbr_count[i] = 0
-                continue
+        for k in range(self.n_list[0]):
+            i = self.fluid[k]
             xi = self.ps.x[i]
             c = self.cell_of(xi)
             cnt = 0
@@ -148,25 +165,40 @@ class NeighborGrid:
             self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
         # SGFGP markers X_J = x_j - d_j n_j (3.9) of the active wall particles: list of every particle
         # within 2h of the marker (fluid and solid), so the wall mapping needs no second grid search.
+        ti.loop_config(serialize=True)
         for i in range(n):
             if (self.ps.kind[i] == WALL or self.ps.kind[i] == VWM) and self.active[i] == 1:
-                xm = self.ps.x[i] - self.ps.d[i] * self.ps.nw[i]
-                c = self.cell_of(xm)
-                cnt = 0
-                for dx in ti.static(range(-self.R, self.R + 1)):
-                    for dy in ti.static(range(-self.R, self.R + 1)):
-                        rng = self.column_range(c, dx, dy)
-                        for j in range(rng[0], rng[1]):
-                            xmj = xm - self.ps.x[j]
-                            if xmj.dot(xmj) < r2max:
-                                if cnt < self.max_neighbors:
-                                    self.nbr[i, cnt] = j
-                                cnt += 1
-                if cnt > self.max_neighbors:
-                    ti.atomic_add(self.stats[0], 1)
-                ti.atomic_max(self.stats[1], cnt)
-                self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
+                self.marked[self.n_list[1]] = i
+                self.n_list[1] += 1
+        for k in range(self.n_list[1]):
+            i = self.marked[k]
+            xm = self.ps.x[i] - self.ps.d[i] * self.ps.nw[i]
+            c = self.cell_of(xm)
+            cnt = 0
+            for dx in ti.static(range(-self.R, self.R + 1)):
+                for dy in ti.static(range(-self.R, self.R + 1)):
+                    rng = self.column_range(c, dx, dy)
+                    for j in range(rng[0], rng[1]):
+                        xmj = xm - self.ps.x[j]
+                        if xmj.dot(xmj) < r2max:
+                            if cnt < self.max_neighbors:
+                                self.nbr[i, cnt] = j
+                            cnt += 1
+            if cnt > self.max_neighbors:
+                ti.atomic_add(self.stats[0], 1)
+            ti.atomic_max(self.stats[1], cnt)
+            self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
         return ti.Vector([self.stats[0], self.stats[1], self.stats[2]])
+
+    @ti.func
+    def n_fluid(self):
+        """The length of the fluid list: ``for k in range(grid.n_fluid()): i = grid.fluid[k]``."""
+        return self.n_list[0]
+
+    @ti.func
+    def n_marked(self):
+        """The length of the list of active wall and cell particles (``grid.marked``)."""
+        return self.n_list[1]
 
     @ti.func
     def column_range(self, c, dx: ti.template(), dy: ti.template()):

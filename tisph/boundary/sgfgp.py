@@ -109,7 +109,13 @@ class SGFGPWalls:
                 self.wet[j] = 0
                 self.ps.v[j] = self.bodies.velocity(j)
                 self.fw[j] = self.g - self.bodies.acceleration(j)
-            elif self.ps.kind[j] == WALL:
+            elif self.ps.kind[j] == VWM:
+                # a wave-maker cell moves with the Level-0 velocity its maker gave it (ps.v, ps.a)
+                self.fw[j] = self.g - self.ps.a[j]
+                self.wet[j] = 1
+        for k in range(self.grid.n_marked()):        # the active walls' list: balanced over the threads
+            j = self.grid.marked[k]
+            if self.ps.kind[j] == WALL:
                 acc = ti.Struct(XJ=self.marker(j), sw=0.0, ss=0.0, sv=ti.Vector([0.0, 0.0, 0.0]))
                 self.grid.for_each_neighbor(j, self._marker_velocity, acc)   # marker list (all kinds within 2h)
                 sw, ss, sv = acc.sw, acc.ss, acc.sv
@@ -129,18 +135,15 @@ class SGFGPWalls:
                     self.ps.v[j] = vb - tang                          # (3.11)
                 else:
                     self.ps.v[j] = vb + tang                          # (3.10)
-            elif self.ps.kind[j] == VWM:
-                # a wave-maker cell moves with the Level-0 velocity its maker gave it (ps.v, ps.a)
-                self.fw[j] = self.g - self.ps.a[j]
-                self.wet[j] = 1
 
     @ti.kernel
     def wall_pressure(self, n: ti.i32):
         for j in range(n):
-            is_wall = self.is_closure(self.ps.kind[j])
-            if is_wall and self.grid.active[j] == 0:
+            if self.is_closure(self.ps.kind[j]) and self.grid.active[j] == 0:
                 self.ps.p[j] = 0.0
-            elif is_wall:
+        for k in range(self.grid.n_marked()):        # the active walls' list: balanced over the threads
+            j = self.grid.marked[k]
+            if self.is_closure(self.ps.kind[j]):
                 # each fluid pressure carried to x_j with the Neumann gradient (3.13), weighted at the marker
                 acc = ti.Struct(XJ=self.marker(j), j=j, sw=0.0, sp=0.0)
                 self.grid.for_each_neighbor(j, self._marker_pressure, acc)

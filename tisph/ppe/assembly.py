@@ -100,7 +100,8 @@ class PPEAssembly:
 
     @ti.kernel
     def _count(self, n: ti.i32, indptr: ti.types.ndarray(dtype=ti.i32, ndim=1)):
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):          # the fluid list: balanced over the threads
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 acc = ti.Struct(nnz=1)
                 if self.ps.surface[i] == 0:
@@ -190,7 +191,8 @@ class PPEAssembly:
               V: ti.types.ndarray(dtype=ti.f64, ndim=1),
               b: ti.types.ndarray(dtype=ti.f64, ndim=1),
               x0: ti.types.ndarray(dtype=ti.f64, ndim=1)):
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 r_i = self.ps.row[i]
                 row = ti.Struct(r=r_i, pos=off[r_i], pos_diag=-1, diag=0.0, rhs=0.0)
@@ -233,7 +235,8 @@ class PPEAssembly:
 
     @ti.kernel
     def scatter_solution(self, n: ti.i32, x: ti.types.ndarray(dtype=ti.f64, ndim=1)):
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 pi = x[self.ps.row[i]]
                 if ti.static(self.clip_negative):

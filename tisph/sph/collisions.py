@@ -40,12 +40,14 @@ class PairCollisions:
     @ti.kernel
     def apply(self, n: ti.i32):
         dt = self.dt_f[None]
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):          # the fluid list: balanced over the threads
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 acc = ti.Struct(dv=ti.Vector([0.0, 0.0, 0.0]))
                 self.grid.for_each_neighbor(i, self._pair, acc)
                 self.vc[i] = self.ps.v[i] + acc.dv
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 vc = self.vc[i]
                 moved = (vc - self.ps.v[i]).norm() > 0.0

@@ -56,7 +56,8 @@ class Corrector:
         self.stats[0] = 0.0
         self.stats[1] = 0.0
         self.stats[2] = 0.0
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):          # the fluid list: balanced over the threads
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 acc = ti.Struct(gsym=ti.Vector([0.0, 0.0, 0.0]), gdif=ti.Vector([0.0, 0.0, 0.0]),
                                 M=ti.Matrix.zero(float, 3, 3))
@@ -82,7 +83,8 @@ class Corrector:
         (max speed, NaN count, largest shift). After pair collisions v^{n+1} is the collided velocity limited
         by the wall guard (:mod:`tisph.sph.collisions`)."""
         dt = self.dt_f[None]
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 vel = self.ps.v[i]
                 if ti.static(self.collided):

@@ -61,7 +61,8 @@ class DensityAndSurface:
         for i in range(n):
             if self.ps.kind[i] != FLUID:
                 self.ps.surface[i] = 0
-                continue
+        for k in range(self.grid.n_fluid()):          # the fluid list: balanced over the threads
+            i = self.grid.fluid[k]
             acc = ti.Struct(rho=self.ps.m[i] * cubic_w(0.0, h), c=ti.Vector([0.0, 0.0, 0.0]), count=1, nfl=0)
             self.grid.for_each_neighbor(i, self._sum, acc)
             rho, c, count, nfl = acc.rho, acc.c, acc.count, acc.nfl

@@ -23,9 +23,12 @@ class Smagorinsky:
         (rho = rho0); wall neighbours enter with their SGFGP-mapped velocity. For a linear velocity field
         this sum is G:G (G the velocity gradient), i.e. 2 S:S in pure shear."""
         for i in range(n):
+            if self.ps.kind[i] != FLUID:
+                self.nu_t[i] = 0.0
+        for k in range(self.grid.n_fluid()):          # the fluid list: balanced over the threads
+            i = self.grid.fluid[k]
             acc = ti.Struct(s2=0.0)
-            if self.ps.kind[i] == FLUID:
-                self.grid.for_each_neighbor(i, self._strain, acc)
+            self.grid.for_each_neighbor(i, self._strain, acc)
             self.nu_t[i] = self.cs_delta2 * ti.sqrt(ti.max(acc.s2, 0.0))
 
     @ti.func

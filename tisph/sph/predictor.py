@@ -77,7 +77,8 @@ class Predictor:
     @ti.kernel
     def predict(self, n: ti.i32):
         dt = self.dt_f[None]
-        for i in range(n):
+        for k in range(self.grid.n_fluid()):          # the fluid list: balanced over the threads
+            i = self.grid.fluid[k]
             if self.ps.kind[i] == FLUID:
                 nu0 = self.nu + self.kappa * self.h * self.h / dt
                 acc = ti.Struct(lap=ti.Vector([0.0, 0.0, 0.0]), nu_i=nu0, nu0=nu0)
@@ -85,14 +86,19 @@ class Predictor:
                     acc.nu_i += self.les.nu_t[i]
                 self.grid.for_each_neighbor(i, self._viscous, acc)
                 self.vs[i] = self.ps.v[i] + dt * (acc.lap + self.g)   # (2.26)
-            elif self.ps.kind[i] == VWM:
+        for i in range(n):
+            if self.ps.kind[i] == VWM:
                 # a cell's v* is its velocity at t^n plus the gravity predictor: v*_j = U^{n+1} + dt (g - a)
                 # is what the Neumann closure p_j - p_i = rho0 (g - a).(x_j - x_i) projects onto U^{n+1},
                 # so a resting or uniformly moving fluid next to the cells has no spurious divergence
                 self.vs[i] = self.ps.v[i] + dt * (self.g - 0.5 * self.ps.a[i])
-            else:
+            elif self.ps.kind[i] != FLUID:
                 self.vs[i] = self.ps.v[i]
         for i in range(n):
+            if self.ps.kind[i] != FLUID:
+                self.div[i] = 0.0
+        for k in range(self.grid.n_fluid()):
+            i = self.grid.fluid[k]
             acc = ti.Struct(dv=0.0)
             if self.ps.kind[i] == FLUID:
                 self.grid.for_each_neighbor(i, self._divergence, acc)
