@@ -77,6 +77,7 @@ class NeighborGrid:
         self.n_list = ti.field(ti.i32, shape=2)      # 0: fluid, 1: active wall and cell particles
         self.stats = ti.field(ti.i32, shape=4)  # 0 overflow count, 1 max neighbours, 2 out of grid, 3 GONE
         self.n_gone = 0
+        self.max_count_seen = 0     # the most neighbours any particle had in a step of the run
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -253,10 +254,11 @@ class NeighborGrid:
         st = self._fill(n)
         self.n_out_of_grid = int(st[2])
         self.max_count = int(st[1])
+        self.max_count_seen = max(self.max_count_seen, self.max_count)
         if st[0] > 0:
             raise NeighborOverflow(
                 f"{st[0]} particles have more than max_neighbors={self.max_neighbors} neighbours "
-                f"(max {st[1]}); the particles are clustering (raise max_neighbors or check the time step)")
+                f"(max {st[1]}); the particles are clustering (check the time step, or raise --set max_neighbors=N)")
 
     def neighbor_lists(self):
         """Host copy of the lists (tests): list of arrays of neighbour indices."""
@@ -266,6 +268,8 @@ class NeighborGrid:
 
 
 def default_max_neighbors(h_over_d0: float) -> int:
+    """1.6 times a lattice's neighbour count: the most any particle had in the dam break at three resolutions
+    (impact included) was 76 of 92 slots at h = 1.2 d0, and the list is a third of a run's memory."""
     from .kernels import lattice_neighbor_count
-    return int(math.ceil(2.0 * lattice_neighbor_count(h_over_d0)))
+    return int(math.ceil(1.6 * lattice_neighbor_count(h_over_d0)))
 

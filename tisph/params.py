@@ -37,6 +37,7 @@ class ISPHParams:
     numerical_viscosity: float = 0.002  # kappa: nu_num = kappa h^2/dt damps particle-scale motion (0 = none)
     g: float = 9.81               # m/s^2, acting along -z
     h_factor: float = 1.2         # h = h_factor d0: 3 lattice layers in the support 2h
+    max_neighbors: int = 0        # list slots per particle; 0: 1.6 x a lattice's count (92 at h = 1.2 d0; 76 the most seen)
     alpha: float = 0.01           # relaxation of the density-invariance source (2.47): drift control, no noise
     epsilon: float = 0.0          # the thesis' level-0 safety term eps A_ij on the diagonal: a leak toward p = 0
     sgfgp_level: int = 0          # 0: p_J = p_i + marker offset (symmetric matrix), 1: shared-support mean, 2: Shepard
@@ -130,6 +131,9 @@ class ISPHParams:
             errs.append(f"n_fs must be >= 0 (got {self.n_fs})")
         if self.output_every < 0 or self.probe_every < 0:
             errs.append("output_every and probe_every must be >= 0")
+        if self.max_neighbors != 0 and self.max_neighbors < lattice_neighbor_count(self.h_factor):
+            errs.append(f"max_neighbors must be 0 (automatic) or at least a lattice's "
+                        f"{lattice_neighbor_count(self.h_factor)} neighbours (got {self.max_neighbors})")
         if not 1.0 <= self.h_factor <= 2.0:
             errs.append(f"h_factor must lie in [1, 2] (got {self.h_factor})")
         if not 0.0 <= self.alpha <= 1.0:

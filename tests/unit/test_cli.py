@@ -47,6 +47,7 @@ def _run(*args, timeout=120):
     ([], "no case given"),
     (["hydrostatic", "--threads", "0"], "--threads"),
     (["hydrostatic", "--d0", "x"], "invalid float"),
+    (["hydrostatic", "--set", "max_neighbors=20"], "max_neighbors must be 0 (automatic) or at least"),
 ])
 def test_bad_input_exits_2_without_traceback(args, words):
     r = _run(*args)

@@ -121,7 +121,7 @@ class Simulation:
             box_hi = np.maximum(box_hi, corners.max(axis=0))
         margin = 2.0 * cfg.support
         self.grid = NeighborGrid(self.ps, box_lo - margin, box_hi + margin,
-                                 cfg.support, default_max_neighbors(cfg.h_factor))
+                                 cfg.support, cfg.max_neighbors or default_max_neighbors(cfg.h_factor))
         defaults = dict(ksp_type="cg", pc_type="icc") if cfg.sgfgp_level == 0 else \
             dict(ksp_type="bcgs", pc_type="ilu")
         defaults.update(solver_defaults or {})
@@ -356,6 +356,7 @@ class Simulation:
             "particle_steps_per_s": float(n * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
             "fluid_particle_steps_per_s": float(fluid.sum() * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
             "memory_bytes_per_particle": self._memory_per_particle(n),
+            "neighbours": {"max_seen": int(self.grid.max_count_seen), "slots": int(self.grid.max_neighbors)},
             "n_lost": int(n_lost),
             "n_left_domain": int(sch.n_removed),
             "bodies": [{"name": b.name, "motion": b.motion.describe()} for b in self.scene.bodies],
