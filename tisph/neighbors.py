@@ -132,7 +132,6 @@ class NeighborGrid:
     def _fill(self, n: ti.i32) -> ti.types.vector(3, ti.i32):
         self.stats[0] = 0
         self.stats[1] = 0
-        r2max = self.support * self.support
         self.n_list[0] = 0
         self.n_list[1] = 0
         ti.loop_config(serialize=True)
@@ -146,24 +145,7 @@ class NeighborGrid:
                 self.ps.nbr_count[i] = 0
         for k in range(self.n_list[0]):
             i = self.fluid[k]
-            xi = self.ps.x[i]
-            c = self.cell_of(xi)
-            cnt = 0
-            for dx in ti.static(range(-self.R, self.R + 1)):
-                for dy in ti.static(range(-self.R, self.R + 1)):
-                    rng = self.column_range(c, dx, dy)
-                    for j in range(rng[0], rng[1]):
-                        xij = xi - self.ps.x[j]
-                        if j != i and xij.dot(xij) < r2max:
-                            if cnt < self.max_neighbors:
-                                self.nbr[i, cnt] = j
-                            cnt += 1
-                            if self.ps.kind[j] != FLUID:
-                                self.active[j] = 1
-            if cnt > self.max_neighbors:
-                ti.atomic_add(self.stats[0], 1)
-            ti.atomic_max(self.stats[1], cnt)
-            self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
+            self._list_around(i, self.ps.x[i], True)
         # SGFGP markers X_J = x_j - d_j n_j (3.9) of the active wall particles: list of every particle
         # within 2h of the marker (fluid and solid), so the wall mapping needs no second grid search.
         ti.loop_config(serialize=True)
@@ -173,22 +155,7 @@ class NeighborGrid:
                 self.n_list[1] += 1
         for k in range(self.n_list[1]):
             i = self.marked[k]
-            xm = self.ps.x[i] - self.ps.d[i] * self.ps.nw[i]
-            c = self.cell_of(xm)
-            cnt = 0
-            for dx in ti.static(range(-self.R, self.R + 1)):
-                for dy in ti.static(range(-self.R, self.R + 1)):
-                    rng = self.column_range(c, dx, dy)
-                    for j in range(rng[0], rng[1]):
-                        xmj = xm - self.ps.x[j]
-                        if xmj.dot(xmj) < r2max:
-                            if cnt < self.max_neighbors:
-                                self.nbr[i, cnt] = j
-                            cnt += 1
-            if cnt > self.max_neighbors:
-                ti.atomic_add(self.stats[0], 1)
-            ti.atomic_max(self.stats[1], cnt)
-            self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
+            self._list_around(i, self.ps.x[i] - self.ps.d[i] * self.ps.nw[i], False)
         return ti.Vector([self.stats[0], self.stats[1], self.stats[2]])
 
     @ti.func
@@ -200,6 +167,34 @@ class NeighborGrid:
     def n_marked(self):
         """The length of the list of active wall and cell particles (``grid.marked``)."""
         return self.n_list[1]
+
+    @ti.func
+    def _list_around(self, i, xq, fluid: ti.template()):
+        """Particle i's list: every particle within 2h of the point xq, in index order. For a fluid particle
+        (xq = x_i) itself left out and the non-fluid neighbours flagged active; for an active wall or cell
+        particle xq is its marker and every kind is kept."""
+        r2max = self.support * self.support
+        c = self.cell_of(xq)
+        cnt = 0
+        for dx in ti.static(range(-self.R, self.R + 1)):
+            for dy in ti.static(range(-self.R, self.R + 1)):
+                rng = self.column_range(c, dx, dy)
+                for j in range(rng[0], rng[1]):
+                    xqj = xq - self.ps.x[j]
+                    keep = xqj.dot(xqj) < r2max
+                    if ti.static(fluid):
+                        keep = keep & (j != i)
+                    if keep:
+                        if cnt < self.max_neighbors:
+                            self.nbr[i, cnt] = j
+                        cnt += 1
+                        if ti.static(fluid):
+                            if self.ps.kind[j] != FLUID:
+                                self.active[j] = 1
+        if cnt > self.max_neighbors:
+            ti.atomic_add(self.stats[0], 1)
+        ti.atomic_max(self.stats[1], cnt)
+        self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
 
     @ti.func
     def column_range(self, c, dx: ti.template(), dy: ti.template()):
