@@ -66,7 +66,8 @@ WALL, OPEN, INFLOW, LEVEL = 0, 1, 2, 3
 def inv_depth_7_3(D):
     """D^(-7/3) of Manning's friction without a library call or a division: y = D^(-1/3) from the exponent
     bits (a third of them, subtracted from a magic constant), refined by three Newton steps y (4 - D y^3) / 3
-    to a relative error of 1e-15, then y^7. A call to pow cost 27 ns a face, a third of the momentum kernel's
+    (relative error 3.4 % from the bits, then 2.4e-3, 1.1e-5, 2.6e-10), then y^7: within 2e-9 of D^(-7/3) for
+    D in 1e-5..1e4 m. A call to pow cost 27 ns a face, a third of the momentum kernel's
     time, and kept the loop out of the vector units."""
     y = ti.bit_cast(ti.i64(0x553EF0FF289DD796) - ti.bit_cast(D, ti.i64) // 3, ti.f64)
     for _ in ti.static(range(3)):
