@@ -212,3 +212,50 @@ def test_a_receding_shoreline_face_advects_with_its_own_velocity(axis):
     assert tend[5:n] == pytest.approx(exact, rel=1e-9)          # faces behind wet faces: the exact term
     front = 4                                       # the face between the film (cell 3) and cell 4
     assert tend[front] == pytest.approx(exact, rel=1e-9)
+
+
+class _FullSweep(SWEModel):
+    """The same model sweeping every cell and face each step (the reference for the active spans)."""
+
+    def step(self, dt, t, levels=(0.0, 0.0, 0.0, 0.0), arrival=1e30):
+        kL, kR, kB, kT = self._kinds
+        self.activity(kL, kR, kB, kT)
+        self.lo.fill(0)
+        self.hi.fill(self.ny)
+        self.continuity(dt, t + dt, arrival)
+        self.momentum(dt, kL, kR, kB, kT, *[float(v) for v in levels])
+        self.commit()
+
+
+@pytest.mark.parametrize("form", ["downstream", "face"])
+def test_the_active_spans_give_the_full_sweep_bit_for_bit(form):
+    """A bowl whose water sloshes over dry land (moving shoreline, thin films on the land) and a beach flooded
+    from a ``level`` boundary over dry cells: sweeping only the rows' spans of wet cells and cells with flow
+    gives every field and map of the full sweep exactly, while skipping a large part of the grid."""
+    n = 60
+    x = 0.02 * np.arange(n)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    r2 = (X - x.mean()) ** 2 + (Y - x.mean()) ** 2
+    bowl = 0.1 * (1.0 - r2 / (0.3 * x.max()) ** 2)
+    film = np.where(bowl < 0, -bowl + 5e-6 * (np.arange(n * n).reshape(n, n) % 3), 0.02 * (X - x.mean()) / x.max())
+    beach = 0.05 - 0.1 * X / x.max()
+    scenes = [(bowl, film, None, lambda t: (0.0, 0.0, 0.0, 0.0), 0.01),
+              (beach, np.zeros_like(beach), {"left": "level", "bottom": "level", "top": "open"},
+               lambda t: (0.03 + 0.02 * math.sin(3 * t), 0.0, 0.02 * math.sin(2 * t), 0.0), 0.02)]
+    for depth, eta, bc, levels, manning in scenes:
+        ms = [C(n, n, 0.02, 0.02, bc=bc, convection_depth=form) for C in (SWEModel, _FullSweep)]
+        for m in ms:
+            m.set_state(depth, eta, manning=manning)
+        dt = 0.5 * cfl_dt(0.02, 0.02, 0.2)
+        active = []
+        for k in range(300):
+            for m in ms:
+                m.step(dt, k * dt, levels((k + 1) * dt))
+            active.append(ms[0].n_active[None] / n ** 2)
+        a, b = ms[0].state(), ms[1].state()
+        for q in a:
+            assert np.array_equal(a[q], b[q]), q
+        ma, mb = ms[0].maps(), ms[1].maps()
+        for q in ma:
+            assert np.array_equal(ma[q], mb[q], equal_nan=True), q
+        assert max(active[10:]) < 0.8                       # the dry land is skipped

@@ -5,17 +5,19 @@ Run one thread count per process (Taichi's thread count is fixed at init):
 rates, it never passes or fails.
 
 Bytes moved per cell update (``BYTES_PER_UPDATE``) count the compulsory float64 traffic of one step, each
-field read or written once per kernel and cell (neighbour values assumed to come from cache):
-continuity reads eta, h, M, N, eta_max, D_max, t_arr and writes eta, D, eta_max, D_max (11 x 8 B); momentum
-reads M, N, eta, h, D, n^2 and writes Mn in the x loop, the same with N in the y loop (14 x 8 B); commit reads
-M, Mn and writes Mp, M for both directions (8 x 8 B): 33 x 8 = 264 B.
+field read or written once per kernel and cell (neighbour values assumed to come from cache): the activity
+sweep reads D, M, N (3 x 8 B); continuity reads eta, h, M, N, eta_max, D_max, t_arr and writes eta, D, eta_max,
+D_max (11 x 8 B); the face sweeps read M, N and write D_f, M / D_f, N / D_f, then read them and write the two
+cross velocities (12 x 8 B); the flux loops read M, N, eta, h, D, n^2 and the three face fields of their
+direction and write Mn, Nn (20 x 8 B); commit reads M, Mn and writes Mp, M for both directions (8 x 8 B):
+54 x 8 = 432 B.
 """
 import argparse
 import json
 import math
 import time
 
-BYTES_PER_UPDATE = 33 * 8
+BYTES_PER_UPDATE = 54 * 8
 
 
 def bench(n=1000, steps=30, threads=None, arch="cpu"):

@@ -48,6 +48,13 @@ Boundaries per side (``left`` x = x0, ``right``, ``bottom`` y = y0, ``top``):
 * ``level``: prescribed total water level eta_in(t) in a ghost cell (with the boundary cell's depth), the
   boundary flux from the momentum equation (no convection).
 
+Cost (docs/performance.md, "Level-0"): each face's depth D_f, velocity M / D_f and the cross velocity (the
+four neighbouring faces' mean discharge over their mean depth) are computed once per step, before the flux
+loops that read them up to six times. Each step sweeps, row by row, only the span of cells that are wet or
+touch a face with flow, now or one step before (:meth:`activity`): outside it the land is dry and still and the
+step would leave every value there unchanged, so the result is the full sweep's bit for bit
+(``tests/unit/test_swe_model.py``); a ``level`` side's cells are always swept (its ghost level may flood them).
+
 The time step is fixed and chosen by the caller (CFL: dt <= dx / sqrt(2 g h_max) in 2D); :meth:`diagnostics`
 reports (sqrt(g D) + |u|) dt / dx for the guard, u being the mean of the cell's face velocities M / D_f (the
 cell's discharge over its own depth would read a film draining between deeper faces as several m/s).
@@ -119,11 +126,28 @@ class SWEModel:
         self.N = ti.field(f, shape=(n, m + 1))
         self.Nn = ti.field(f, shape=(n, m + 1))
         self.Np = ti.field(f, shape=(n, m + 1))
+        # face depths and velocities, computed once per step from D, M, N by the momentum kernel (each face's
+        # value is read by up to six neighbouring faces' convection terms)
+        self.Dx = ti.field(f, shape=(n + 1, m))       # x-face depth (the adjacent cell's at a boundary)
+        self.ux = ti.field(f, shape=(n + 1, m))       # M / Dx
+        self.vx = ti.field(f, shape=(n + 1, m))       # v at the x-face: the four y-faces' mean N over mean Dy
+        self.Dy = ti.field(f, shape=(n, m + 1))
+        self.vy = ti.field(f, shape=(n, m + 1))       # N / Dy
+        self.uy = ti.field(f, shape=(n, m + 1))       # u at the y-face
         self.eta_max = ti.field(f, shape=(n, m))     # max eta while wet (-1e30: never wet)
         self.D_max = ti.field(f, shape=(n, m))       # max total depth
         self.t_arr = ti.field(f, shape=(n, m))       # first time eta > arrival threshold (-1: never)
         self.red = ti.field(f, shape=3)              # reductions: max celerity + speed, max |u|, nan flag
-        self.nbytes_per_cell = 8 * 3 * 2 * 2 + 8 * 7  # 6 flux fields (per cell ~ faces) + 7 cell fields
+        # active cells of each row i: j in [lo[i], hi[i]) (empty: lo = ny, hi = 0), the hull of the cells that
+        # are wet or touch a face with flow now (live) and of those live one step before; everything outside
+        # is dry and still, and the step leaves it unchanged
+        self.lo = ti.field(ti.i32, shape=n)
+        self.hi = ti.field(ti.i32, shape=n)
+        self.live_lo = ti.field(ti.i32, shape=n)
+        self.live_hi = ti.field(ti.i32, shape=n)
+        self.n_active = ti.field(ti.i64, shape=())    # active cells this step
+        self.active_sum = ti.field(ti.i64, shape=())  # summed over the steps since set_state
+        self.nbytes_per_cell = 8 * 12 + 8 * 7  # 12 face fields (about one face of each per cell), 7 cell fields
 
     # ------------------------------------------------------------------ set-up
     def set_state(self, h, eta, M=None, N=None, manning=0.0):
@@ -148,28 +172,82 @@ class SWEModel:
         self.eta_max.from_numpy(np.where(D > self.eps, eta, -1e30))
         self.D_max.from_numpy(D)
         self.t_arr.fill(-1.0)
+        self.active_sum[None] = 0
+        # the first step sweeps the whole grid (and fills the face fields everywhere)
+        for a, v in ((self.lo, 0), (self.hi, self.ny), (self.live_lo, 0), (self.live_hi, self.ny)):
+            a.fill(v)
 
     # ------------------------------------------------------------------ kernels
+    @ti.kernel
+    def activity(self, kL: ti.i32, kR: ti.i32, kB: ti.i32, kT: ti.i32):
+        """The active ranges of this step (see ``lo``): a cell is live if it is wet or one of its faces carries
+        flow; a boundary cell on a ``level`` side is always live (the ghost level can flood it)."""
+        nx = self.nx
+        ny = self.ny
+        self.n_active[None] = 0
+        for i in range(nx):
+            a = ny
+            b = 0
+            always = (i == 0 and kL == LEVEL) or (i == nx - 1 and kR == LEVEL)
+            for j in range(ny):
+                live = always or (j == 0 and kB == LEVEL) or (j == ny - 1 and kT == LEVEL)
+                live = live or self.D[i, j] > self.eps or self.M[i, j] != 0.0 or self.M[i + 1, j] != 0.0
+                live = live or self.N[i, j] != 0.0 or self.N[i, j + 1] != 0.0
+                if live:
+                    a = ti.min(a, j)
+                    b = j + 1
+            # the hull with last step's live cells: their faces' previous level (Mp, Np) becomes zero now
+            lo = ti.min(a, self.live_lo[i])
+            hi = ti.max(b, self.live_hi[i])
+            self.live_lo[i] = a
+            self.live_hi[i] = b
+            self.lo[i] = lo
+            self.hi[i] = hi
+            if hi > lo:
+                self.n_active[None] += hi - lo
+                self.active_sum[None] += hi - lo
+
+    @ti.func
+    def xrange(self, i):
+        """Active x-faces (i, j) of face row i (0..nx): those of the cells on either side."""
+        a = self.ny
+        b = 0
+        if i > 0:
+            a = self.lo[i - 1]
+            b = self.hi[i - 1]
+        if i < self.nx:
+            a = ti.min(a, self.lo[i])
+            b = ti.max(b, self.hi[i])
+        return a, b
+
+    @ti.func
+    def yrange(self, i):
+        """Active y-faces (i, j) of cell row i: j in [lo, hi] (the cells' lower and upper faces)."""
+        a = self.lo[i]
+        b = self.hi[i]
+        return a, ti.select(b > a, b + 1, a)
+
     @ti.kernel
     def continuity(self, dt: ti.f64, t: ti.f64, arrival: ti.f64):
         """eta^{n+1} = eta^n - dt div(M, N); D, wet/dry clip; max and arrival maps at time t."""
         rdx = self.rdx
         rdy = self.rdy
-        for i, j in self.eta:
-            e = self.eta[i, j] - dt * ((self.M[i + 1, j] - self.M[i, j]) * rdx
-                                       + (self.N[i, j + 1] - self.N[i, j]) * rdy)
-            hh = self.h[i, j]
-            d = e + hh
-            if d < 0.0:
-                d = 0.0
-                e = -hh
-            self.eta[i, j] = e
-            self.D[i, j] = d
-            if d > self.eps:
-                self.eta_max[i, j] = ti.max(self.eta_max[i, j], e)
-                if self.t_arr[i, j] < 0.0 and e > arrival:
-                    self.t_arr[i, j] = t
-            self.D_max[i, j] = ti.max(self.D_max[i, j], d)
+        for i in range(self.nx):
+            for j in range(self.lo[i], self.hi[i]):
+                e = self.eta[i, j] - dt * ((self.M[i + 1, j] - self.M[i, j]) * rdx
+                                           + (self.N[i, j + 1] - self.N[i, j]) * rdy)
+                hh = self.h[i, j]
+                d = e + hh
+                if d < 0.0:
+                    d = 0.0
+                    e = -hh
+                self.eta[i, j] = e
+                self.D[i, j] = d
+                if d > self.eps:
+                    self.eta_max[i, j] = ti.max(self.eta_max[i, j], e)
+                    if self.t_arr[i, j] < 0.0 and e > arrival:
+                        self.t_arr[i, j] = t
+                self.D_max[i, j] = ti.max(self.D_max[i, j], d)
 
     @ti.func
     def face_flux(self, Mo, Nb, eL, hL, DL, eR, hR, DR, n2f, conv, dt, rd):
@@ -261,12 +339,11 @@ class SWEModel:
         """Mean depth of the y-faces that nbar(i, j) averages: nbar / nbar_D is their mean velocity."""
         s = 0.0
         if i <= 0:
-            s = 0.5 * (self.yface_D(0, j) + self.yface_D(0, j + 1))
+            s = 0.5 * (self.Dy[0, j] + self.Dy[0, j + 1])
         elif i >= self.nx:
-            s = 0.5 * (self.yface_D(self.nx - 1, j) + self.yface_D(self.nx - 1, j + 1))
+            s = 0.5 * (self.Dy[self.nx - 1, j] + self.Dy[self.nx - 1, j + 1])
         else:
-            s = 0.25 * (self.yface_D(i - 1, j) + self.yface_D(i, j) + self.yface_D(i - 1, j + 1)
-                        + self.yface_D(i, j + 1))
+            s = 0.25 * (self.Dy[i - 1, j] + self.Dy[i, j] + self.Dy[i - 1, j + 1] + self.Dy[i, j + 1])
         return s
 
     @ti.func
@@ -274,12 +351,11 @@ class SWEModel:
         """Mean depth of the x-faces that mbar(i, j) averages."""
         s = 0.0
         if j <= 0:
-            s = 0.5 * (self.xface_D(i, 0) + self.xface_D(i + 1, 0))
+            s = 0.5 * (self.Dx[i, 0] + self.Dx[i + 1, 0])
         elif j >= self.ny:
-            s = 0.5 * (self.xface_D(i, self.ny - 1) + self.xface_D(i + 1, self.ny - 1))
+            s = 0.5 * (self.Dx[i, self.ny - 1] + self.Dx[i + 1, self.ny - 1])
         else:
-            s = 0.25 * (self.xface_D(i, j - 1) + self.xface_D(i + 1, j - 1) + self.xface_D(i, j)
-                        + self.xface_D(i + 1, j))
+            s = 0.25 * (self.Dx[i, j - 1] + self.Dx[i + 1, j - 1] + self.Dx[i, j] + self.Dx[i + 1, j])
         return s
 
     @ti.func
@@ -295,27 +371,39 @@ class SWEModel:
         return s
 
     @ti.func
-    def flux_pair(self, qi, Di, Ci, qk, Dk, Ck):
-        """Momentum fluxes of the faces i and k (discharges qi, qk, face depths Di, Dk, downstream cell depths
-        Ci, Ck): q^2 / D_f ("face", TUNAMI-N2) or (q / D_f)^2 D_cell ("downstream": each face's u^2 times the
-        depth of the cell downstream of it, so that the difference of two cell depths across the face is
-        centred and exact for a uniform current over a curved bed)."""
-        fi = qi * qi / Di
-        fk = qk * qk / Dk
-        if ti.static(self.downstream):
-            Dk2 = ti.max(Dk, self.eps)
-            fi = qi * qi / (Di * Di) * Ci
-            fk = qk * qk / (Dk2 * Dk2) * Ck
-        return fi, fk
+    def set_xface(self, i, j):
+        d = self.xface_D(i, j)
+        self.Dx[i, j] = d
+        q = self.M[i, j]
+        self.ux[i, j] = 0.0 if q == 0.0 else q / ti.max(d, self.eps)
 
     @ti.func
-    def conv_x(self, i, j):
-        """First-order upwind d(M^2/D)/dx + d(MN/D)/dy at the interior x-face (i, j)."""
+    def set_yface(self, i, j):
+        d = self.yface_D(i, j)
+        self.Dy[i, j] = d
+        q = self.N[i, j]
+        self.vy[i, j] = 0.0 if q == 0.0 else q / ti.max(d, self.eps)
+
+    @ti.func
+    def set_xface_v(self, i, j):
+        q = self.nbar(i, j)
+        self.vx[i, j] = 0.0 if q == 0.0 else q / ti.max(self.nbar_D(i, j), self.eps)
+
+    @ti.func
+    def set_yface_u(self, i, j):
+        q = self.mbar(i, j)
+        self.uy[i, j] = 0.0 if q == 0.0 else q / ti.max(self.mbar_D(i, j), self.eps)
+
+    @ti.func
+    def conv_x(self, i, j, Mo, Nb):
+        """First-order upwind d(M^2/D)/dx + d(MN/D)/dy at the interior x-face (i, j) (discharge Mo, Nb the mean N
+        there). The momentum flux of a face is u_f^2 D_cell ("downstream": the face's velocity squared times the
+        depth of the cell downstream of it, so that the difference of two cell depths across the face is centred
+        and exact for a uniform current over a curved bed) or u_f M_f ("face", TUNAMI-N2)."""
         c = 0.0
-        Mo = self.M[i, j]
         # the face itself needs one wet side (a shoreline face receives the momentum of the flow behind it)
         if ti.static(self.convection) and ((self.D[i - 1, j] > self.eps) or (self.D[i, j] > self.eps)):
-            Df = ti.max(self.xface_D(i, j), self.eps)
+            ui = self.ux[i, j]
             sg = Mo
             if Mo == 0.0:                  # a closed face: upwind side from the neighbours' flow
                 sg = self.M[i - 1, j] + self.M[i + 1, j]
@@ -323,47 +411,44 @@ class SWEModel:
             if sg < 0.0:
                 k = i + 1
             use = self.xface_ok(k, j)
+            uk = self.ux[k, j]
             qk = self.M[k, j]
-            Dk = self.xface_D(k, j)
             if ti.static(self.receding):
                 if not use and self.xface_ok(i, j):
                     # receding shoreline: the upstream cell is the last wet one and drains with this face's
                     # velocity, u^2 (D_downstream - D_upstream) / dx (without it the face keeps its discharge
                     # while its depth falls, and u = M / D_f grows)
                     use = 1
-                    qk = Mo
-                    Dk = Df
+                    uk = ui
             if use:
-                # downstream cells of faces i and k: i and k for flow toward +x, i - 1 and k - 1 against it
-                di, dk = (i, k) if sg >= 0.0 else (i - 1, k - 1)
-                fi, fk = self.flux_pair(Mo, Df, self.D[di, j], qk, Dk, self.D[dk, j])
+                fi = ui * Mo
+                fk = uk * qk
+                if ti.static(self.downstream):
+                    # downstream cells of faces i and k: i and k for flow toward +x, i - 1 and k - 1 against it
+                    di, dk = (i, k) if sg >= 0.0 else (i - 1, k - 1)
+                    fi = ui * ui * self.D[di, j]
+                    fk = uk * uk * self.D[dk, j]
                 if sg >= 0.0:
                     c += (fi - fk) * self.rdx
                 else:
                     c += (fk - fi) * self.rdx
-            Nb = self.nbar(i, j)
             l = j - 1
             if Nb < 0.0:
                 l = j + 1
             if l >= 0 and l < self.ny:
                 if self.xface_ok(i, l):
-                    gi = 0.0
-                    gl = 0.0
+                    gi = ui * Nb
+                    gl = self.ux[i, l] * self.nbar(i, l)
                     if ti.static(self.downstream):
-                        Dl = ti.max(self.xface_D(i, l), self.eps)
-                        Dc = 0.5 * (self.xface_D(i, j) + self.xface_D(i, l))   # the corner between rows j and l
+                        Dj = self.Dx[i, j]
+                        Dc = 0.5 * (Dj + self.Dx[i, l])               # the corner between rows j and l
                         jo = j + 1 if Nb >= 0.0 else j - 1             # face (i, j)'s downstream corner
-                        Do = self.xface_D(i, j)
+                        Do = Dj
                         if jo >= 0 and jo < self.ny:
-                            Do = 0.5 * (Do + self.xface_D(i, jo))
+                            Do = 0.5 * (Dj + self.Dx[i, jo])
                         # v from the y-faces' own depths (Nb / Df would read a film's N with the wrong depth)
-                        vj = Nb / ti.max(self.nbar_D(i, j), self.eps)
-                        vl = self.nbar(i, l) / ti.max(self.nbar_D(i, l), self.eps)
-                        gi = Mo / Df * vj * Do
-                        gl = self.M[i, l] / Dl * vl * Dc
-                    else:                                  # the face form (TUNAMI-N2)
-                        gi = Mo * Nb / Df
-                        gl = self.M[i, l] * self.nbar(i, l) / self.xface_D(i, l)
+                        gi = ui * self.vx[i, j] * Do
+                        gl = self.ux[i, l] * self.vx[i, l] * Dc
                     if Nb >= 0.0:
                         c += (gi - gl) * self.rdy
                     else:
@@ -371,12 +456,11 @@ class SWEModel:
         return c
 
     @ti.func
-    def conv_y(self, i, j):
-        """First-order upwind d(MN/D)/dx + d(N^2/D)/dy at the interior y-face (i, j)."""
+    def conv_y(self, i, j, No, Mb):
+        """First-order upwind d(MN/D)/dx + d(N^2/D)/dy at the interior y-face (i, j) (as conv_x)."""
         c = 0.0
-        No = self.N[i, j]
         if ti.static(self.convection) and ((self.D[i, j - 1] > self.eps) or (self.D[i, j] > self.eps)):
-            Df = ti.max(self.yface_D(i, j), self.eps)
+            vi = self.vy[i, j]
             sg = No
             if No == 0.0:
                 sg = self.N[i, j - 1] + self.N[i, j + 1]
@@ -384,42 +468,39 @@ class SWEModel:
             if sg < 0.0:
                 k = j + 1
             use = self.yface_ok(i, k)
+            vk = self.vy[i, k]
             qk = self.N[i, k]
-            Dk = self.yface_D(i, k)
             if ti.static(self.receding):
                 if not use and self.yface_ok(i, j):        # receding shoreline (as in conv_x)
                     use = 1
-                    qk = No
-                    Dk = Df
+                    vk = vi
             if use:
-                dj, dk = (j, k) if sg >= 0.0 else (j - 1, k - 1)
-                fi, fk = self.flux_pair(No, Df, self.D[i, dj], qk, Dk, self.D[i, dk])
+                fi = vi * No
+                fk = vk * qk
+                if ti.static(self.downstream):
+                    dj, dk = (j, k) if sg >= 0.0 else (j - 1, k - 1)
+                    fi = vi * vi * self.D[i, dj]
+                    fk = vk * vk * self.D[i, dk]
                 if sg >= 0.0:
                     c += (fi - fk) * self.rdy
                 else:
                     c += (fk - fi) * self.rdy
-            Mb = self.mbar(i, j)
             l = i - 1
             if Mb < 0.0:
                 l = i + 1
             if l >= 0 and l < self.nx:
                 if self.yface_ok(l, j):
-                    gi = 0.0
-                    gl = 0.0
+                    gi = vi * Mb
+                    gl = self.vy[l, j] * self.mbar(l, j)
                     if ti.static(self.downstream):
-                        Dl = ti.max(self.yface_D(l, j), self.eps)
-                        Dc = 0.5 * (self.yface_D(i, j) + self.yface_D(l, j))   # the corner between columns i and l
+                        Di = self.Dy[i, j]
+                        Dc = 0.5 * (Di + self.Dy[l, j])               # the corner between columns i and l
                         io = i + 1 if Mb >= 0.0 else i - 1
-                        Do = self.yface_D(i, j)
+                        Do = Di
                         if io >= 0 and io < self.nx:
-                            Do = 0.5 * (Do + self.yface_D(io, j))
-                        uj = Mb / ti.max(self.mbar_D(i, j), self.eps)
-                        ul = self.mbar(l, j) / ti.max(self.mbar_D(l, j), self.eps)
-                        gi = No / Df * uj * Do
-                        gl = self.N[l, j] / Dl * ul * Dc
-                    else:
-                        gi = No * Mb / Df
-                        gl = self.N[l, j] * self.mbar(l, j) / self.yface_D(l, j)
+                            Do = 0.5 * (Di + self.Dy[io, j])
+                        gi = vi * self.uy[i, j] * Do
+                        gl = self.vy[l, j] * self.uy[l, j] * Dc
                     if Mb >= 0.0:
                         c += (gi - gl) * self.rdx
                     else:
@@ -453,45 +534,72 @@ class SWEModel:
         rdy = self.rdy
         nx = self.nx
         ny = self.ny
-        for i, j in self.Mn:
-            q = 0.0
-            Mo = self.M[i, j]
-            Nb = self.nbar(i, j)
-            if i == 0:
-                q = self.boundary_flux(kL, 1.0, bL, Mo, Nb, self.eta[0, j], self.h[0, j], self.D[0, j],
-                                       self.n2[0, j], dt, rdx)
-            elif i == nx:
-                q = self.boundary_flux(kR, -1.0, bR, Mo, Nb, self.eta[nx - 1, j], self.h[nx - 1, j],
-                                       self.D[nx - 1, j], self.n2[nx - 1, j], dt, rdx)
-            else:
+        if ti.static(self.convection):
+            # face depths and velocities, once per face (a face without flow skips the division)
+            for i in range(nx + 1):
+                a, b = self.xrange(i)
+                for j in range(a, b):
+                    self.set_xface(i, j)
+            for i in range(nx):
+                a, b = self.yrange(i)
+                for j in range(a, b):
+                    self.set_yface(i, j)
+            for i in range(nx + 1):
+                a, b = self.xrange(i)
+                for j in range(a, b):
+                    self.set_xface_v(i, j)
+            for i in range(nx):
+                a, b = self.yrange(i)
+                for j in range(a, b):
+                    self.set_yface_u(i, j)
+        for i in range(1, nx):
+            a, b = self.xrange(i)
+            for j in range(a, b):
+                Mo = self.M[i, j]
+                Nb = self.nbar(i, j)
                 n2f = 0.5 * (self.n2[i - 1, j] + self.n2[i, j])
-                q = self.face_flux(Mo, Nb, self.eta[i - 1, j], self.h[i - 1, j], self.D[i - 1, j],
-                                   self.eta[i, j], self.h[i, j], self.D[i, j], n2f, self.conv_x(i, j), dt, rdx)
-            self.Mn[i, j] = q
-        for i, j in self.Nn:
-            q = 0.0
-            No = self.N[i, j]
-            Mb = self.mbar(i, j)
-            if j == 0:
-                q = self.boundary_flux(kB, 1.0, bB, No, Mb, self.eta[i, 0], self.h[i, 0], self.D[i, 0],
-                                       self.n2[i, 0], dt, rdy)
-            elif j == ny:
-                q = self.boundary_flux(kT, -1.0, bT, No, Mb, self.eta[i, ny - 1], self.h[i, ny - 1],
-                                       self.D[i, ny - 1], self.n2[i, ny - 1], dt, rdy)
-            else:
+                self.Mn[i, j] = self.face_flux(Mo, Nb, self.eta[i - 1, j], self.h[i - 1, j], self.D[i - 1, j],
+                                               self.eta[i, j], self.h[i, j], self.D[i, j], n2f,
+                                               self.conv_x(i, j, Mo, Nb), dt, rdx)
+        for j in range(ny):                       # the left and right boundary faces
+            a, b = self.xrange(0)
+            if a <= j and j < b:
+                self.Mn[0, j] = self.boundary_flux(kL, 1.0, bL, self.M[0, j], self.nbar(0, j), self.eta[0, j],
+                                                   self.h[0, j], self.D[0, j], self.n2[0, j], dt, rdx)
+            a, b = self.xrange(nx)
+            if a <= j and j < b:
+                self.Mn[nx, j] = self.boundary_flux(kR, -1.0, bR, self.M[nx, j], self.nbar(nx, j),
+                                                    self.eta[nx - 1, j], self.h[nx - 1, j], self.D[nx - 1, j],
+                                                    self.n2[nx - 1, j], dt, rdx)
+        for i in range(nx):
+            a, b = self.yrange(i)
+            for j in range(ti.max(a, 1), ti.min(b, ny)):
+                No = self.N[i, j]
+                Mb = self.mbar(i, j)
                 n2f = 0.5 * (self.n2[i, j - 1] + self.n2[i, j])
-                q = self.face_flux(No, Mb, self.eta[i, j - 1], self.h[i, j - 1], self.D[i, j - 1],
-                                   self.eta[i, j], self.h[i, j], self.D[i, j], n2f, self.conv_y(i, j), dt, rdy)
-            self.Nn[i, j] = q
+                self.Nn[i, j] = self.face_flux(No, Mb, self.eta[i, j - 1], self.h[i, j - 1], self.D[i, j - 1],
+                                               self.eta[i, j], self.h[i, j], self.D[i, j], n2f,
+                                               self.conv_y(i, j, No, Mb), dt, rdy)
+            if a == 0 and b > 0:                  # the bottom and top boundary faces
+                self.Nn[i, 0] = self.boundary_flux(kB, 1.0, bB, self.N[i, 0], self.mbar(i, 0), self.eta[i, 0],
+                                                   self.h[i, 0], self.D[i, 0], self.n2[i, 0], dt, rdy)
+            if b == ny + 1:
+                self.Nn[i, ny] = self.boundary_flux(kT, -1.0, bT, self.N[i, ny], self.mbar(i, ny),
+                                                    self.eta[i, ny - 1], self.h[i, ny - 1], self.D[i, ny - 1],
+                                                    self.n2[i, ny - 1], dt, rdy)
 
     @ti.kernel
     def commit(self):
-        for i, j in self.M:
-            self.Mp[i, j] = self.M[i, j]
-            self.M[i, j] = self.Mn[i, j]
-        for i, j in self.N:
-            self.Np[i, j] = self.N[i, j]
-            self.N[i, j] = self.Nn[i, j]
+        for i in range(self.nx + 1):
+            a, b = self.xrange(i)
+            for j in range(a, b):
+                self.Mp[i, j] = self.M[i, j]
+                self.M[i, j] = self.Mn[i, j]
+        for i in range(self.nx):
+            a, b = self.yrange(i)
+            for j in range(a, b):
+                self.Np[i, j] = self.N[i, j]
+                self.N[i, j] = self.Nn[i, j]
 
     @ti.kernel
     def _reduce(self, d_min: ti.f64):
@@ -519,8 +627,9 @@ class SWEModel:
     # ------------------------------------------------------------------ driver
     def step(self, dt: float, t: float, levels=(0.0, 0.0, 0.0, 0.0), arrival: float = 1e30):
         """Advance from t to t + dt; ``levels`` are eta_in on (left, right, bottom, top) at t + dt."""
-        self.continuity(dt, t + dt, arrival)
         kL, kR, kB, kT = self._kinds
+        self.activity(kL, kR, kB, kT)
+        self.continuity(dt, t + dt, arrival)
         self.momentum(dt, kL, kR, kB, kT, float(levels[0]), float(levels[1]), float(levels[2]),
                       float(levels[3]))
         self.commit()

@@ -296,6 +296,7 @@ class SWESimulation:
                     kinds[SIDES.index(side)] = code
                     kL, kR, kB, kT = kinds
                 a = time.perf_counter()
+                m.activity(kL, kR, kB, kT)
                 m.continuity(dt, t + dt, self.arrival)
                 ti.sync()
                 b = time.perf_counter()
@@ -366,6 +367,9 @@ class SWESimulation:
             "versions": metadata.versions(), "threads": self.threads or backend.default_threads(),
             "run": metadata.run_context(),
             "cell_updates_per_s": float(n_cells * loop_steps / loop_wall) if loop_wall > 0 else 0.0,
+            # the step sweeps only the rows' spans of wet cells and of cells with flow (docs/performance.md)
+            "active_cell_fraction": (float(self.model.active_sum[None]) / (n_cells * self.step_count)
+                                     if self.step_count else 0.0),
             "memory_bytes_per_cell": float(self.model.nbytes_per_cell),
             "arrival_threshold_m": float(self.arrival),
             "metrics": {},
