@@ -249,9 +249,10 @@ def test_the_active_spans_give_the_full_sweep_bit_for_bit(form):
         dt = 0.5 * cfl_dt(0.02, 0.02, 0.2)
         active = []
         for k in range(300):
+            before = ms[0].active_sum[None]
             for m in ms:
                 m.step(dt, k * dt, levels((k + 1) * dt))
-            active.append(ms[0].n_active[None] / n ** 2)
+            active.append((ms[0].active_sum[None] - before) / n ** 2)
         a, b = ms[0].state(), ms[1].state()
         for q in a:
             assert np.array_equal(a[q], b[q]), q

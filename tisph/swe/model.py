@@ -145,8 +145,7 @@ class SWEModel:
         self.hi = ti.field(ti.i32, shape=n)
         self.live_lo = ti.field(ti.i32, shape=n)
         self.live_hi = ti.field(ti.i32, shape=n)
-        self.n_active = ti.field(ti.i64, shape=())    # active cells this step
-        self.active_sum = ti.field(ti.i64, shape=())  # summed over the steps since set_state
+        self.active_sum = ti.field(ti.i64, shape=())  # active cells summed over the steps since set_state
         self.nbytes_per_cell = 8 * 12 + 8 * 7  # 12 face fields (about one face of each per cell), 7 cell fields
 
     # ------------------------------------------------------------------ set-up
@@ -184,7 +183,6 @@ class SWEModel:
         flow; a boundary cell on a ``level`` side is always live (the ghost level can flood it)."""
         nx = self.nx
         ny = self.ny
-        self.n_active[None] = 0
         for i in range(nx):
             a = ny
             b = 0
@@ -204,7 +202,6 @@ class SWEModel:
             self.lo[i] = lo
             self.hi[i] = hi
             if hi > lo:
-                self.n_active[None] += hi - lo
                 self.active_sum[None] += hi - lo
 
     @ti.func
@@ -371,28 +368,9 @@ class SWEModel:
         return s
 
     @ti.func
-    def set_xface(self, i, j):
-        d = self.xface_D(i, j)
-        self.Dx[i, j] = d
-        q = self.M[i, j]
-        self.ux[i, j] = 0.0 if q == 0.0 else q / ti.max(d, self.eps)
-
-    @ti.func
-    def set_yface(self, i, j):
-        d = self.yface_D(i, j)
-        self.Dy[i, j] = d
-        q = self.N[i, j]
-        self.vy[i, j] = 0.0 if q == 0.0 else q / ti.max(d, self.eps)
-
-    @ti.func
-    def set_xface_v(self, i, j):
-        q = self.nbar(i, j)
-        self.vx[i, j] = 0.0 if q == 0.0 else q / ti.max(self.nbar_D(i, j), self.eps)
-
-    @ti.func
-    def set_yface_u(self, i, j):
-        q = self.mbar(i, j)
-        self.uy[i, j] = 0.0 if q == 0.0 else q / ti.max(self.mbar_D(i, j), self.eps)
+    def velocity(self, q, d):
+        """q / max(d, eps_dry); a face without flow (every face on dry land) skips the division."""
+        return 0.0 if q == 0.0 else q / ti.max(d, self.eps)
 
     @ti.func
     def conv_x(self, i, j, Mo, Nb):
@@ -535,23 +513,27 @@ class SWEModel:
         nx = self.nx
         ny = self.ny
         if ti.static(self.convection):
-            # face depths and velocities, once per face (a face without flow skips the division)
+            # face depths and velocities, once per face
             for i in range(nx + 1):
                 a, b = self.xrange(i)
                 for j in range(a, b):
-                    self.set_xface(i, j)
+                    d = self.xface_D(i, j)
+                    self.Dx[i, j] = d
+                    self.ux[i, j] = self.velocity(self.M[i, j], d)
             for i in range(nx):
                 a, b = self.yrange(i)
                 for j in range(a, b):
-                    self.set_yface(i, j)
-            for i in range(nx + 1):
+                    d = self.yface_D(i, j)
+                    self.Dy[i, j] = d
+                    self.vy[i, j] = self.velocity(self.N[i, j], d)
+            for i in range(nx + 1):                   # the cross velocities, from the face depths above
                 a, b = self.xrange(i)
                 for j in range(a, b):
-                    self.set_xface_v(i, j)
+                    self.vx[i, j] = self.velocity(self.nbar(i, j), self.nbar_D(i, j))
             for i in range(nx):
                 a, b = self.yrange(i)
                 for j in range(a, b):
-                    self.set_yface_u(i, j)
+                    self.uy[i, j] = self.velocity(self.mbar(i, j), self.mbar_D(i, j))
         for i in range(1, nx):
             a, b = self.xrange(i)
             for j in range(a, b):
