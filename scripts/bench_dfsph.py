@@ -2,7 +2,7 @@
 particle count, on this machine, in one invocation.
 
     python scripts/bench_dfsph.py --splash-python /path/to/venv/bin/python [--d0 0.01] [--t-end 0.4]
-                                  [--threads 2] [--out DIR] [--tisph-args "-ksp_rtol 1e-5"]
+                                  [--threads 2] [--ranks 1 2] [--out DIR] [--tisph-args "-ksp_rtol 1e-5"]
                                   [--variant "jacobi=-pc_type jacobi -ksp_rtol 1e-8" ...]
 
 SPlisHSPlasH (pip ``pysplishsplash``) lives in its own virtual environment, given by ``--splash-python``
@@ -11,8 +11,9 @@ Debian's ``libGLdispatch.so.0`` is preloaded; the script sets LD_PRELOAD when th
 
 Both codes simulate the Lobovsky tank (1.61 x 0.15 x 0.6 m) with the 0.6 x 0.15 x 0.3 m water column from
 t = 0 to ``--t-end`` (the collapse and, from 0.45 s, the impact). tisph runs ``dambreak_lobovsky`` as it is
-(gate lifted at 3.46 m/s, LES, wall friction, SGFGP walls of 3 layers, PETSc CG/Jacobi, dt = 0.075 d0 shortened at
-Courant 0.3); DFSPH runs
+(gate lifted at 3.46 m/s, LES, wall friction, SGFGP walls of 3 layers, PETSc CG/ICC(0), dt = 0.075 d0 shortened at
+Courant 0.3), once per ``--ranks`` count (more than one: ``mpirun -n R``, the PPE solved on R ranks, the
+particles on rank 0 with ``--threads`` threads); DFSPH runs
 with the settings of SPlisHSPlasH's own dam-break scenes (volume-map boundaries, CFL-adapted dt up to 5 ms,
 density error 0.05 %, divergence error 0.1 %), a particle radius chosen so that its fluid count matches
 tisph's within 1 %, and no gate. The quantity compared is wall time per simulated second; also printed:
@@ -22,6 +23,7 @@ import argparse
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -96,8 +98,18 @@ def run_splash(py, out, box_obj, radius, t_end):
             "mean_dt": float(dt.group(1)) if dt else None, "radius": radius}
 
 
-def run_tisph(d0, t_end, threads, out, extra=()):
-    r = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "run.py"), "dambreak_lobovsky", "--d0", str(d0),
+def mpirun_prefix(ranks):
+    """The launcher for ``ranks`` MPI processes ([] for one); root may run OpenMPI with its two variables."""
+    if ranks <= 1:
+        return []
+    os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
+    os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+    return ["mpirun", "--oversubscribe", "-n", str(ranks)]
+
+
+def run_tisph(d0, t_end, threads, out, extra=(), ranks=1):
+    r = subprocess.run([*mpirun_prefix(ranks), sys.executable, os.path.join(ROOT, "scripts", "run.py"),
+                        "dambreak_lobovsky", "--d0", str(d0),
                         "--set", f"t_end={t_end}", "--threads", str(threads), "--quiet", "--out", out, *extra],
                        capture_output=True, text=True, cwd=ROOT)
     try:
@@ -120,6 +132,8 @@ def main(argv=None):
     ap.add_argument("--d0", type=float, default=0.01)
     ap.add_argument("--t-end", type=float, default=0.4)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--ranks", type=int, nargs="+", default=[1], help="MPI ranks of tisph's PPE solve: one run "
+                    "per count (the first gives the headline ratio)")
     ap.add_argument("--out", default=os.path.join("runs", "bench_dfsph"))
     ap.add_argument("--tisph-args", default="", help="extra scripts/run.py arguments for tisph, e.g. PETSc "
                     "options: \"-ksp_rtol 1e-5\"")
@@ -130,8 +144,11 @@ def main(argv=None):
     if not os.path.isfile(a.splash_python):
         print(f"error: --splash-python {a.splash_python} does not exist", file=sys.stderr)
         return 2
-    if not (a.d0 > 0 and a.t_end > 0 and a.threads >= 1):
-        print("error: --d0 and --t-end must be positive and --threads >= 1", file=sys.stderr)
+    if not (a.d0 > 0 and a.t_end > 0 and a.threads >= 1 and min(a.ranks) >= 1):
+        print("error: --d0 and --t-end must be positive, --threads and --ranks at least 1", file=sys.stderr)
+        return 2
+    if max(a.ranks) > 1 and not shutil.which("mpirun"):
+        print("error: --ranks above 1 needs mpirun (Debian: openmpi-bin)", file=sys.stderr)
         return 2
     probe = subprocess.run([a.splash_python, "-c", "import pysplishsplash, sys; print(sys.prefix)"],
                            capture_output=True, text=True, env=splash_env())
@@ -153,12 +170,17 @@ def main(argv=None):
             return 2
         variants.append((name.strip(), args))
     runs = []
-    for name, args in variants:
-        print(f"tisph ({name}) dambreak_lobovsky d0 = {a.d0}, t = 0..{a.t_end} s, {a.threads} threads ...", flush=True)
-        r = run_tisph(a.d0, a.t_end, a.threads, os.path.join(a.out, f"tisph_{name}"), args.split())
-        r["code"] = f"tisph ISPH ({name})" if name != "tisph" else "tisph ISPH"
-        r["args"] = args
-        runs.append(r)
+    for ranks in a.ranks:
+        for name, args in variants:
+            label = name if ranks == 1 else f"{ranks} ranks" if name == "tisph" else f"{name}, {ranks} ranks"
+            print(f"tisph ({label}) dambreak_lobovsky d0 = {a.d0}, t = 0..{a.t_end} s, {a.threads} threads ...",
+                  flush=True)
+            tag = name if ranks == 1 else f"{name}_r{ranks}"
+            r = run_tisph(a.d0, a.t_end, a.threads, os.path.join(a.out, f"tisph_{tag}"), args.split(), ranks)
+            r["code"] = f"tisph ISPH ({label})" if label != "tisph" else "tisph ISPH"
+            r["args"] = args
+            r["ranks"] = ranks
+            runs.append(r)
     ours = runs[0]
     # DFSPH's block fill (denseMode 0) puts (n - 1) particles on n spacings: match tisph's fluid count on
     # runs of one step (the fill is a lattice, so the count moves in steps: keep the closest of a few radii),

@@ -102,6 +102,21 @@ def split_petsc(unknown):
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    from .ppe.ranks import launched_rank, root_link
+    rank = launched_rank()
+    if rank:                         # under mpirun: the ranks other than 0 take part in the PPE solves
+        return _serve_solves(argv)
+    if rank == 0:
+        link = root_link()
+        try:
+            return _main(argv)
+        finally:                     # whatever way rank 0 ends, before PETSc finalizes: the others stop
+            if link is not None:
+                link.stop()
+    return _main(argv)
+
+
+def _main(argv) -> int:
     ap = _parser()
     try:
         args, unknown = ap.parse_known_args(argv)
@@ -133,6 +148,9 @@ def main(argv=None) -> int:
         return _run_own_runner(case_cls, params, args, petsc_args)
     from .ppe import init_petsc
     PETSc = init_petsc(petsc_args)
+    from .ppe.ranks import widen_affinity, world
+    if world()[1] > 1:
+        widen_affinity(args.threads)     # mpirun's binding would squeeze Taichi's threads onto one core
     from . import backend
     backend.init(arch=args.arch, threads=args.threads)
     out = args.out or os.path.join("runs", f"{case_cls.name}-{datetime.datetime.now():%Y%m%d-%H%M%S}")
@@ -167,6 +185,17 @@ def main(argv=None) -> int:
               file=sys.stderr)
     print(os.path.join(out, "summary.json"))
     return 0 if s["status"] == "ok" else 1
+
+
+def _serve_solves(argv) -> int:
+    """A rank other than 0: the same PETSc options as rank 0, then the solve loop until rank 0 stops (rank 0
+    reports every user error and tells this rank to stop, whatever way it ends)."""
+    try:
+        petsc_args = split_petsc(_parser().parse_known_args(argv)[1])
+    except (SystemExit, UsageError):
+        petsc_args = []
+    from .ppe.ranks import serve
+    return serve(petsc_args)
 
 
 def _prerequisites(case, args):

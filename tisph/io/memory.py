@@ -68,7 +68,8 @@ def petsc_matrix_bytes(ksp) -> int:
     """Bytes of the matrices PETSc allocated itself for the last solve: the factor of an ICC / ILU / LU
     preconditioner and any operator copy (8-byte values and 4-byte column indices per stored non-zero, a row
     pointer and a diagonal per row; the operator built on tisph's own CSR arrays counts zero here, those arrays
-    are counted with the assembly). Preconditioners without a factor matrix (Jacobi, GAMG) count zero."""
+    are counted with the assembly). Preconditioners without a factor matrix (Jacobi, GAMG) count zero. Under
+    mpirun: this rank's share (a local query: the other ranks are not asked)."""
     mats = []
     try:
         mats.append(ksp.getOperators()[0])
@@ -80,7 +81,7 @@ def petsc_matrix_bytes(ksp) -> int:
         pass
     total = 0
     for M in mats:
-        info = M.getInfo()
+        info = M.getInfo(M.InfoType.LOCAL)
         nz = int(info.get("nz_allocated", 0))
         if nz > 0:
             total += 12 * nz + 12 * int(M.getSize()[0])

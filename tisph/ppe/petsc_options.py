@@ -20,6 +20,9 @@ def init_petsc(argv=None):
     global _initialized
     import petsc4py
     if not _initialized:
+        from . import ranks
+        if ranks._root_link is not None:     # under mpirun: the other ranks initialise with this one
+            ranks._root_link.start_petsc()
         args = ["tisph"] + [a for a in (argv or [])]
         petsc4py.init(args)
         _initialized = True
