@@ -42,16 +42,15 @@ def launched_rank() -> int | None:
     return None
 
 
-def world():
-    """(rank, size) of MPI_COMM_WORLD: (0, 1) for a plain ``python`` run."""
-    from mpi4py import MPI
-    c = MPI.COMM_WORLD
-    return c.Get_rank(), c.Get_size()
-
-
 def _comm():
     from mpi4py import MPI
     return MPI.COMM_WORLD
+
+
+def world():
+    """(rank, size) of MPI_COMM_WORLD: (0, 1) for a plain ``python`` run."""
+    c = _comm()
+    return c.Get_rank(), c.Get_size()
 
 
 def row_blocks(indptr, size: int):
@@ -105,9 +104,7 @@ class RootLink:
     def gather(self, x, split):
         for r in range(1, self.size):
             lo, hi = int(split[r]), int(split[r + 1])
-            buf = np.empty(hi - lo, dtype=np.float64)
-            self.comm.Recv(buf, source=r, tag=_X)
-            x[lo:hi] = buf
+            self.comm.Recv(x[lo:hi], source=r, tag=_X)     # a contiguous slice: received in place
 
     def stop(self):
         if not self.stopped:
@@ -180,9 +177,9 @@ def serve(petsc_args=()) -> int:
 
 def widen_affinity(threads: int | None):
     """mpirun binds each rank to one core by default; rank 0's Taichi threads need the cores the run asks
-    for. Returns the cores rank 0 may use afterwards."""
+    for."""
     if not hasattr(os, "sched_getaffinity"):
-        return None
+        return
     have = os.sched_getaffinity(0)
     want = threads or os.cpu_count() or 1
     if len(have) < want:
@@ -191,4 +188,3 @@ def widen_affinity(threads: int | None):
         except OSError as exc:
             print(f"tisph: rank 0 is bound to {len(have)} cores and could not widen it ({exc}); "
                   "run mpirun with --bind-to none", file=sys.stderr)
-    return os.sched_getaffinity(0)
