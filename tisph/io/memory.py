@@ -81,6 +81,8 @@ def petsc_matrix_bytes(ksp) -> int:
         pass
     total = 0
     for M in mats:
+        if M.getType() is None:         # a run that stopped before its first solve: nothing allocated
+            continue
         info = M.getInfo(M.InfoType.LOCAL)
         nz = int(info.get("nz_allocated", 0))
         if nz > 0:
