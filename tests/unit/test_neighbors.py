@@ -47,3 +47,22 @@ def test_overflow_is_reported():
     grid = NeighborGrid(ps, (0, 0, 0), (0.1, 0.1, 0.1), 0.1, max_neighbors=10)
     with pytest.raises(NeighborOverflow):
         grid.update()
+
+
+def test_neighbor_list_equals_brute_force_outside_the_grid_box():
+    """Particles that left the grid box are clamped into its edge cells: pairs of them outside the same
+    face or edge, and pairs across the face, are still found (the edge cells reach to infinity)."""
+    rng = np.random.default_rng(11)
+    rc = 0.1
+    x = rng.uniform(-0.08, 0.58, (900, 3))
+    ps = ParticleSet(len(x))
+    ps.add(x, FLUID, 1.0)
+    grid = NeighborGrid(ps, (0.1, 0.1, 0.1), (0.4, 0.4, 0.4), rc, max_neighbors=200)
+    grid.update()
+    xs = ps.live("x")
+    outside = np.any((xs < 0.1) | (xs > 0.4), axis=1)
+    assert outside.sum() > 500
+    lists = grid.neighbor_lists()
+    ref = _brute(xs, rc)
+    for i in range(len(xs)):
+        assert set(lists[i].tolist()) == ref[i], i
