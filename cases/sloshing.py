@@ -10,7 +10,9 @@ Reference: linear potential theory of the tank from rest (Faltinsen & Timokha 20
 eta(x, t) = sum over odd n of beta_n(t) cos(k_n x), x from the left wall, k_n = n pi / L, with
 beta_n'' + omega_n^2 beta_n = (omega_n^2 / g) (4 L / (n pi)^2) X''(t), beta_n(0) = beta_n'(0) = 0 (no damping);
 :func:`linear_elevation` integrates these for the case's own motion. The metrics compare the gauge after the
-ramp: amplitude (half the range) and the phase lag (cross-correlation) as a fraction of the forcing period.
+ramp: the amplitude and phase of the response at the forcing frequency (a least-squares fit with the first
+natural mode, the start-up transient, fitted beside it: the theory keeps that transient undamped for ever), the
+phase lag as a fraction of the forcing period, and half the gauge's range for reference.
 
 Below resonance at small amplitude the two must agree; at omega_ratio = 1 the linear response grows without
 bound and the run is a stability test (energy, nothing lost, nothing inside the walls).
@@ -58,26 +60,30 @@ def linear_elevation(motion, L, H, g, x, t, n_modes=25):
     return np.sum(beta * np.cos(np.outer(odd * math.pi / L, x)), axis=0)
 
 
-def amplitude_and_phase(t, sim, ref, period):
-    """(relative amplitude error, phase lag / period) of ``sim`` against ``ref`` sampled at the same t: the
-    amplitude is half the range; the lag is where the cross-correlation of the two (means removed) peaks,
-    refined by a parabola, as a signed fraction of ``period`` (positive: sim lags)."""
-    a_sim = 0.5 * (sim.max() - sim.min())
-    a_ref = 0.5 * (ref.max() - ref.min())
-    dt = float(np.median(np.diff(t)))
-    s, r = sim - sim.mean(), ref - ref.mean()
-    max_lag = int(round(0.5 * period / dt))
-    lags = np.arange(-max_lag, max_lag + 1)
-    n = len(s)
-    max_lag = min(max_lag, n - 2)
-    lags = np.arange(-max_lag, max_lag + 1)
-    cc = np.array([np.dot(s[k:], r[:n - k]) if k >= 0 else np.dot(s[:n + k], r[-k:]) for k in lags])
-    i = int(np.argmax(cc))
-    frac = 0.0
-    if 0 < i < len(cc) - 1:
-        den = cc[i - 1] - 2 * cc[i] + cc[i + 1]
-        frac = 0.5 * (cc[i - 1] - cc[i + 1]) / den if den != 0 else 0.0
-    return a_sim / a_ref - 1.0, float((lags[i] + frac) * dt / period)
+def harmonic_fit(t, y, omegas):
+    """Least-squares fit y ~ c + sum_k A_k cos(omega_k t - phi_k): (c, [A_k], [phi_k])."""
+    t = np.asarray(t, float)
+    cols = [np.ones_like(t)]
+    for w in omegas:
+        cols += [np.cos(w * t), np.sin(w * t)]
+    c, *_ = np.linalg.lstsq(np.column_stack(cols), np.asarray(y, float), rcond=None)
+    amps = [math.hypot(c[1 + 2 * k], c[2 + 2 * k]) for k in range(len(omegas))]
+    phases = [math.atan2(c[2 + 2 * k], c[1 + 2 * k]) for k in range(len(omegas))]
+    return float(c[0]), amps, phases
+
+
+def forced_response(t, sim, ref, omega, omega_1):
+    """The response at the forcing frequency of ``sim`` against ``ref`` (same samples): both fitted with a
+    mean and sinusoids at omega and at the first natural frequency omega_1 (the start-up transient, which the
+    undamped theory keeps for ever and a real or simulated fluid damps). Returns a dict: forced amplitudes,
+    their relative error, the phase lag of sim as a fraction of the forcing period (positive: sim lags), the
+    free-mode amplitudes and the mean offset."""
+    cs, a_s, p_s = harmonic_fit(t, sim, (omega, omega_1))
+    cr, a_r, p_r = harmonic_fit(t, ref, (omega, omega_1))
+    lag = (p_s[0] - p_r[0]) / (2 * math.pi)
+    lag -= round(lag)
+    return {"amplitude_sim": a_s[0], "amplitude_theory": a_r[0], "amplitude_rel_error": a_s[0] / a_r[0] - 1.0,
+            "phase_error": lag, "free_mode_sim": a_s[1], "free_mode_theory": a_r[1], "mean_offset": cs - cr}
 
 
 @dataclass
@@ -174,12 +180,12 @@ class Sloshing(Case):
         t, eta, ref = self._series(run)
         win = t >= p.ramp_time() - 1e-12
         if win.sum() > 10:
-            amp, lag = amplitude_and_phase(t[win], eta[win], ref[win], 2 * math.pi / p.omega())
-            out["eta_amplitude_sim"] = float(0.5 * np.ptp(eta[win]))
-            out["eta_amplitude_theory"] = float(0.5 * np.ptp(ref[win]))
-            out["eta_amplitude_rel_error"] = amp
-            out["eta_phase_error"] = lag
-            out["eta_mean_offset"] = float(np.mean(eta[win] - ref[win]))     # m: a drift of the mean level
+            fr = forced_response(t[win], eta[win], ref[win], p.omega(), natural_frequency(1, p.L, p.H, p.g))
+            for k, v in fr.items():
+                out[f"eta_{k}"] = float(v)
+            # half the range of the gauge: forced response, start-up transient and particle-scale noise together
+            out["eta_half_range_sim"] = float(0.5 * np.ptp(eta[win]))
+            out["eta_half_range_theory"] = float(0.5 * np.ptp(ref[win]))
         e = np.asarray(run.probe_values["fluid_ke"]) + np.asarray(run.probe_values["fluid_pe"])
         if len(e):
             # the energy the water gains against the potential energy of its whole mass lifted by H: a wave

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from cases.sloshing import amplitude_and_phase, linear_elevation, natural_frequency
+from cases.sloshing import forced_response, linear_elevation, natural_frequency
 from tisph.motion import Harmonic, Motion
 
 pytestmark = pytest.mark.unit
@@ -71,9 +71,18 @@ def test_harmonic_motion_derivatives_and_ramp():
         Harmonic(amplitude=0.01, omega=0.0)
 
 
-def test_amplitude_and_phase_of_a_shifted_sine():
-    t = np.linspace(0, 4, 4001)
-    w = 2 * math.pi
-    amp, lag = amplitude_and_phase(t, 1.1 * np.sin(w * (t - 0.03)), np.sin(w * t), 1.0)
-    assert amp == pytest.approx(0.1, abs=1e-3)
-    assert lag == pytest.approx(0.03, abs=2e-3)
+def test_forced_response_separates_the_forced_and_the_free_oscillation():
+    # sim: the forced sine 10 % larger, lagging 0.03 of a period, a free mode damped to a third, a mean offset
+    # and noise; ref: the undamped theory's pair. The fit recovers each part.
+    t = np.linspace(0, 6.5, 6501)
+    w, w1 = 4.79, 7.98
+    ref = np.sin(w * t) + 0.15 * np.sin(w1 * t)
+    rng = np.random.default_rng(1)
+    sim = 1.1 * np.sin(w * (t - 0.03 * 2 * math.pi / w)) + 0.05 * np.sin(w1 * t) + 0.2 + 0.05 * rng.standard_normal(len(t))
+    fr = forced_response(t, sim, ref, w, w1)
+    assert fr["amplitude_rel_error"] == pytest.approx(0.1, abs=3e-3)
+    assert fr["phase_error"] == pytest.approx(0.03, abs=1e-3)
+    assert fr["free_mode_sim"] == pytest.approx(0.05, abs=3e-3) and fr["free_mode_theory"] == pytest.approx(0.15, abs=1e-6)
+    assert fr["mean_offset"] == pytest.approx(0.2, abs=3e-3)
+    # a lead is a negative lag, and lags wrap into half a period either way
+    assert forced_response(t, np.sin(w * t + 0.2), np.sin(w * t), w, w1)["phase_error"] == pytest.approx(-0.2 / (2 * math.pi), abs=1e-6)

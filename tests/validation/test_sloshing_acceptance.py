@@ -1,5 +1,6 @@
-"""Sloshing in a harmonically shaken closed tank at d0 = 0.01 with the defaults: below resonance against linear
-potential theory (cases/sloshing.py), at the first natural frequency for 20 periods as a stability test."""
+"""Sloshing in a harmonically shaken closed tank with the defaults: below resonance against linear potential
+theory at d0 = 0.005 (cases/sloshing.py), at the first natural frequency for 20 periods (d0 = 0.01) as a
+stability test."""
 import json
 import os
 import subprocess
@@ -20,15 +21,14 @@ def _run(tmp_path, *args):
         return json.load(fh)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="known: amplitude +18 % against the 10 % bound (phase 0.009 of a period meets its 5 %): "
-                   "the gauge's mean level rises 0.8 mm over the run (measured); see docs/validation/sloshing.md")
 def test_sloshing_below_resonance_follows_linear_theory(tmp_path):
-    # omega = 0.6 omega_1, A = 0.005 m (linear: k eta ~ 0.02), 5 periods after a three-period ramp (3.94 s)
-    s = _run(tmp_path, "--set", "amplitude=0.005", "--set", "ramp=3.94")
+    # omega = 0.6 omega_1, A = 0.005 m (linear: k eta ~ 0.02), 5 periods after a three-period ramp (3.94 s), at
+    # d0 = 0.005 (19,200 fluid particles; about 15 min on 2 threads): the response at the forcing frequency
+    # converges to the theory's, +11.8 % at d0 = 0.01 and +3.4 % at 0.005 (docs/validation/sloshing.md)
+    s = _run(tmp_path, "--d0", "0.005", "--set", "amplitude=0.005", "--set", "ramp=3.94")
     m = s["metrics"]
     print({k: m[k] for k in ("eta_amplitude_sim", "eta_amplitude_theory", "eta_amplitude_rel_error",
-                             "eta_phase_error", "energy_gain_rel")})
+                             "eta_phase_error", "eta_half_range_sim", "eta_half_range_theory", "energy_gain_rel")})
     assert s["status"] == "ok", s.get("reason")
     assert abs(m["eta_amplitude_rel_error"]) <= 0.10
     assert abs(m["eta_phase_error"]) <= 0.05
