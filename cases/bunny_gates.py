@@ -37,7 +37,6 @@ class Params(ISPHParams):
     # adaptive dt: the falling water's impact throws a few particles off at 12 m/s, which stopped
     # the fixed-dt run at d0 = 0.01 on the Courant guard; the step shortens there instead
     courant_target: float = 0.25
-    alpha: float = 0.01
     output_every: float = 0.05
     clip_negative_pressure: bool = True   # falling water and splash: no tension
     lost_particles: str = "remove"        # splash that leaves the box is counted in n_lost, the run goes on

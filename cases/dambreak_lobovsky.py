@@ -65,7 +65,6 @@ class Params(ISPHParams):
     t_end: float = 0.0           # 0: t* = 7
     rho0: float = 997.0
     nu: float = 8.9e-7
-    alpha: float = 0.005
     epsilon: float = 0.0
     les: bool = True
     # the turbulent wall stress on the slip walls: the flow into the corner after the impact keeps less head

@@ -25,7 +25,6 @@ class Params(ISPHParams):
     d0: float = 0.02
     dt: float = 1.0e-3
     t_end: float = 1.0
-    alpha: float = 0.01
     L: float = 0.6           # channel length between the wave makers (x), m
     W: float = 0.2           # width (y), m
     H: float = 0.2           # depth, m

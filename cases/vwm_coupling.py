@@ -40,7 +40,6 @@ class Params(ISPHParams):
     d0: float = 0.1
     dt: float = 0.0               # 0: 0.05 d0 s/m (as the reference)
     t_end: float = 0.0            # 0: the span of the record
-    alpha: float = 0.01
     version: int = 2
     layers_i: int = 5             # version 1: transition layers I (Level-0 pressure) and II (blend)
     layers_ii: int = 15

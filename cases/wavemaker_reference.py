@@ -35,7 +35,6 @@ class Params(ISPHParams):
     t_end: float = 6.0
     rho0: float = 1000.0
     nu: float = 1.0e-6
-    alpha: float = 0.01
     ramp: float = 0.5             # s: smooth start of the plate speed (0: impulsive, as in the thesis)
     theta_scale: float = 1.0      # multiplies the plate phases theta (0: all plates in phase, a 2D wave)
     theta_shift: float = 0.0      # added to every theta

@@ -38,7 +38,7 @@ class ISPHParams:
     g: float = 9.81               # m/s^2, acting along -z
     h_factor: float = 1.2         # h = h_factor d0: 3 lattice layers in the support 2h
     max_neighbors: int = 0        # list slots per particle; 0: 1.6 x a lattice's count (92 at h = 1.2 d0; 76 the most seen)
-    alpha: float = 0.01           # relaxation of the density-invariance source (2.47): drift control, no noise
+    alpha: float = 0.005          # relaxation of the density-invariance source (2.47): the resting tank's step map is neutral there
     epsilon: float = 0.0          # the thesis' level-0 safety term eps A_ij on the diagonal: a leak toward p = 0
     sgfgp_level: int = 0          # 0: p_J = p_i + marker offset (symmetric matrix), 1: shared-support mean, 2: Shepard
     wall_velocity: str = "slip"   # slip (3.10) | no_slip (3.11)

@@ -17,11 +17,12 @@ def test_step_jacobian_spectrum_of_a_tiny_tank(capsys):
     assert math.isfinite(lam) and abs(lam - 1.0) < 0.05
 
 
-def test_the_resting_tank_has_no_growing_mode_beyond_2e_minus_4_per_step(capsys):
-    """The defaults at d0 = 0.04 (125 fluid particles, ~10 s): spectral radius of the step map <= 1.0002.
-    Measured 1.00014 (kappa = 0.002); without the numerical viscosity 1.00127, with the thesis' walls 1.0023."""
+def test_the_resting_tank_has_no_growing_mode_beyond_1e_minus_4_per_step(capsys):
+    """The defaults at d0 = 0.04 (125 fluid particles, ~10 s): spectral radius of the step map <= 1.0001.
+    Measured 1.00002 (alpha = 0.005); 1.00014 at alpha = 0.01, 1.00127 without the numerical viscosity,
+    1.0023 with the thesis' walls (docs/stability.md)."""
     lam = step_jacobian.main(["--d0", "0.04", "--top", "1"])
-    assert lam <= 1.0002
+    assert lam <= 1.0001
 
 
 @pytest.mark.parametrize("args, words", [(["--set", "nope=1"], "unknown parameter"),
