@@ -28,6 +28,7 @@ from tisph.case import Case, ISPHParams, Probe
 from tisph.geometry import Container
 from tisph.geometry.scene import band_thickness, solid_scene
 from tisph.motion import Body, Harmonic
+from tisph.signals import harmonic_fit
 
 
 def natural_frequency(n, L, H, g):
@@ -58,18 +59,6 @@ def linear_elevation(motion, L, H, g, x, t, n_modes=25):
                     rtol=1e-9, atol=1e-12, max_step=step)
     beta = sol.y[: len(odd)][:, inv.ravel()]                        # (modes, times)
     return np.sum(beta * np.cos(np.outer(odd * math.pi / L, x)), axis=0)
-
-
-def harmonic_fit(t, y, omegas):
-    """Least-squares fit y ~ c + sum_k A_k cos(omega_k t - phi_k): (c, [A_k], [phi_k])."""
-    t = np.asarray(t, float)
-    cols = [np.ones_like(t)]
-    for w in omegas:
-        cols += [np.cos(w * t), np.sin(w * t)]
-    c, *_ = np.linalg.lstsq(np.column_stack(cols), np.asarray(y, float), rcond=None)
-    amps = [math.hypot(c[1 + 2 * k], c[2 + 2 * k]) for k in range(len(omegas))]
-    phases = [math.atan2(c[2 + 2 * k], c[1 + 2 * k]) for k in range(len(omegas))]
-    return float(c[0]), amps, phases
 
 
 def forced_response(t, sim, ref, omega, omega_1):

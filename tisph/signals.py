@@ -1,11 +1,13 @@
-"""Time-series measures shared by the cases' metrics: resampling onto a uniform rate, total variation and the
-peak of a running mean.
+"""Time-series measures shared by the cases' metrics: resampling onto a uniform rate, total variation, the
+peak of a running mean and a least-squares fit of sinusoids of given frequencies.
 
 A pressure record and a simulated probe series come at different rates (the experiment's 20 kHz, one sample
 per step in a run). To compare their noise both are brought to one rate first: linear interpolation onto a
 grid 16 times finer than the target, then the mean over each target interval (a box filter, which removes
 what lies above the target rate from the finer series and keeps a coarser series' shape).
 """
+import math
+
 import numpy as np
 
 FINE = 16        # fine samples per target interval: the box filter's resolution
@@ -55,3 +57,15 @@ def peak_running_mean(t, y, window: float, t0: float, t1: float) -> float:
     starts = np.concatenate((np.arange(t0, t1 - window, window / FINE), t, t - window, [t1 - window]))
     starts = starts[(starts >= t0) & (starts <= t1 - window)]
     return float(np.max(_integral(t, y, c, starts + window) - _integral(t, y, c, starts)) / window)
+
+
+def harmonic_fit(t, y, omegas):
+    """Least-squares fit y ~ c + sum_k A_k cos(omega_k t - phi_k): (c, [A_k], [phi_k])."""
+    t = np.asarray(t, float)
+    cols = [np.ones_like(t)]
+    for w in omegas:
+        cols += [np.cos(w * t), np.sin(w * t)]
+    c, *_ = np.linalg.lstsq(np.column_stack(cols), np.asarray(y, float), rcond=None)
+    amps = [math.hypot(c[1 + 2 * k], c[2 + 2 * k]) for k in range(len(omegas))]
+    phases = [math.atan2(c[2 + 2 * k], c[1 + 2 * k]) for k in range(len(omegas))]
+    return float(c[0]), amps, phases
