@@ -32,7 +32,7 @@ def test_scene_gate_and_probes(tmp_out):
     # the gate rose at the thesis' median speed for every one of its particles
     assert np.allclose(lift, 3.46 * res.summary["t_end"], atol=1e-9)
     assert list(res.probe_values) == ["sensor1", "sensor2", "sensor2L", "sensor3", "sensor4", "H1", "H2", "H3", "H4",
-                                      "fluid_ke", "fluid_pe"]
+                                      "fluid_ke", "fluid_pe", "fluid_px", "fluid_py", "fluid_pz"]
     # H1 sits in the still column; the other gauges are dry; sensors are dry before the front arrives
     assert res.probe_values["H1"][0] == pytest.approx(p.H, abs=0.25 * p.d0)
     assert np.all(res.probe_values["H3"] == 0.0)

@@ -60,6 +60,11 @@ def test_perturbed_resting_tank_gains_no_energy(tmp_out):
     assert res.summary["status"] == "ok", res.summary.get("reason")
     assert e.max() - e[0] < 0.1 * ke[0]
     assert ke[-1] < 0.1 * ke[0]
+    # the momentum columns start at sum m v of the seeded velocities
+    m = res.cols["m"][res.fluid_mask()]
+    assert np.ptp(m) == 0.0
+    mom0 = [res.probe_values[c][0] for c in ("fluid_px", "fluid_py", "fluid_pz")]
+    assert np.allclose(mom0, m[0] * np.asarray(sim.scene.fluid_v).sum(axis=0), rtol=1e-9, atol=0.0)
 
 
 def test_snapshots_open_and_match_particles(tmp_out):

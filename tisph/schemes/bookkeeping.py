@@ -1,4 +1,4 @@
-"""Per-step bookkeeping of the fluid: particles that leave the domain box, and the fluid's energy."""
+"""Per-step bookkeeping of the fluid: particles that leave the domain box, and the fluid's energy and momentum."""
 import numpy as np
 import taichi as ti
 
@@ -59,12 +59,21 @@ class FluidBookkeeping:
                           f"(the flow is unstable or the box is too small){where}")
 
     @ti.kernel
-    def fluid_energy(self, n: ti.i32) -> ti.types.vector(2, float):
-        """Kinetic and potential energy of the fluid (J): sum m v^2/2 and -sum m g.x (stability diagnostic)."""
+    def fluid_totals(self, n: ti.i32) -> ti.types.vector(5, float):
+        """The fluid's kinetic and potential energy (J), sum m v^2/2 and -sum m g.x, and its momentum sum m v
+        (kg m/s): the stability and conservation diagnostics."""
         ke = 0.0
         pe = 0.0
+        px = 0.0
+        py = 0.0
+        pz = 0.0
         for i in range(n):
             if self.ps.kind[i] == FLUID:
-                ke += 0.5 * self.ps.m[i] * self.ps.v[i].norm_sqr()
-                pe -= self.ps.m[i] * self.g.dot(self.ps.x[i])
-        return ti.Vector([ke, pe])
+                m = self.ps.m[i]
+                v = self.ps.v[i]
+                ke += 0.5 * m * v.norm_sqr()
+                pe -= m * self.g.dot(self.ps.x[i])
+                px += m * v[0]
+                py += m * v[1]
+                pz += m * v[2]
+        return ti.Vector([ke, pe, px, py, pz])

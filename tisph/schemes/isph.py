@@ -183,8 +183,8 @@ class ISPHScheme:
                          self.ps.kind.to_numpy()[:n] == FLUID)
 
     # ------------------------------------------------------------------ views for diagnostics and tests
-    def fluid_energy(self, n):
-        return self.books.fluid_energy(n)
+    def fluid_totals(self, n):
+        return self.books.fluid_totals(n)
 
     @property
     def n_removed(self):

@@ -151,7 +151,7 @@ class Simulation:
             self.probe_names += [c if k == 0 else f"{c}_{k}" for c in vwm.columns()]
         if self.vwm:
             self.probe_names.append("n_fluid")
-        self.probe_names += ["fluid_ke", "fluid_pe"]
+        self.probe_names += ["fluid_ke", "fluid_pe", "fluid_px", "fluid_py", "fluid_pz"]
         self.recorders = []
         for pr in rec_probes:
             if pr.plane is None:
@@ -211,8 +211,7 @@ class Simulation:
             row += vwm.row()
         if self.vwm:
             row.append(float(self.ps.count(FLUID)))
-        e = self.scheme.fluid_energy(self.ps.n)
-        row += [float(e[0]), float(e[1])]
+        row += [float(e) for e in self.scheme.fluid_totals(self.ps.n)]
         self.exits.track(self.scheme.t, fl, x)
         for rec in self.recorders:
             rec.record(self.scheme.t, solved=self.scheme.step_count > 0)
