@@ -10,7 +10,7 @@ run: setup
 	$(PY) scripts/run.py hydrostatic
 
 test: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 
 validation: setup
 	$(PY) -m pytest -q -m validation

@@ -66,7 +66,7 @@ if ! have "petsc4py==$PETSC_VERSION" mpi4py; then
 fi
 
 # 4. tisph itself (editable) with its runtime and test dependencies
-if ! have tisph taichi h5py meshio matplotlib pytest scipy libigl; then
+if ! have tisph taichi h5py meshio matplotlib pytest pytest-xdist scipy libigl; then
   echo "[setup] installing tisph and its dependencies"
   pipq --no-build-isolation -e ".[test]"
 fi

@@ -18,7 +18,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def _mpirun(n, args, timeout=300):
     exe = shutil.which("mpirun")
     assert exe, "mpirun not found: scripts/setup_env.sh installs openmpi-bin"
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+    # a process that has initialised MPI as a singleton (any test that imported petsc4py) carries OMPI_* and
+    # PMIX_* variables; an mpirun started with them takes itself for a child of that job and exits 1
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_"))}
+    env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
     return subprocess.run([exe, "--oversubscribe", "-n", str(n), sys.executable, *args], capture_output=True,
                           text=True, cwd=ROOT, env=env, timeout=timeout)
