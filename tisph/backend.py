@@ -8,6 +8,12 @@ Taichi's own IR optimisation passes (``advanced_optimization``) are off: on the 
 the work that matters, and the passes cost four fifths of the compile time. Measured on one thread, cold
 cache: hydrostatic d0 = 0.04 builds and steps in 14 s instead of 75 s, the dam break d0 = 0.02 in 19 s
 instead of 80 s; warm, the dam break's 0.15 s at d0 = 0.02 runs in 12.1 s against 12.7 s (docs/performance.md).
+
+Outside ``debug``, Taichi's kernel front end records each syntax node's source position as its file and line
+only. Taichi formats a caret excerpt of the source line for every node of every kernel it builds, whether
+or not an error ever needs it: 4-5 s of a process's 10 s front end, a quarter of a short run's start-up
+(hydrostatic d0 = 0.04, 3 steps, warm kernel cache: 15.5-18.1 s against 13.4 s). Error messages keep the
+file, line and kernel name; ``debug=True`` keeps Taichi's excerpts.
 """
 from __future__ import annotations
 
@@ -49,8 +55,25 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
     if threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = int(threads)
     ti.init(**kwargs)
+    if not debug:
+        _short_source_positions()
     _state = want
     return _state
+
+
+def _short_source_positions():
+    """Source positions of kernel syntax nodes as file, line and kernel name (module notes)."""
+    try:
+        from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
+    except ImportError:                          # another Taichi layout: keep its own messages
+        return
+    if not hasattr(ASTTransformerContext, "get_pos_info"):
+        return
+
+    def pos_info(ctx, node):
+        return f'File "{ctx.file}", line {node.lineno + ctx.lineno_offset}, in {ctx.func.func.__name__}:\n'
+
+    ASTTransformerContext.get_pos_info = pos_info
 
 
 def is_initialized() -> bool:

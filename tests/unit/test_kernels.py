@@ -59,3 +59,21 @@ def test_lattice_quantities_at_h_1_2():
     # 57 lattice points (self included) within 2h = 2.4 d0: 1 + 6 + 12 + 8 + 6 + 24
     assert lattice_neighbor_count(1.2) == 57
     assert abs(lattice_kernel_sum(1.2) - 1.0) < 0.02
+
+
+def test_a_kernel_error_names_its_file_line_and_kernel():
+    """The start-up's short source positions (tisph.backend) still point a kernel error at its source."""
+    from tisph import backend
+    backend.init(threads=1)
+    f = ti.field(ti.f64, shape=4)
+
+    @ti.kernel
+    def misspelt():
+        for i in f:
+            f[i] = not_defined_anywhere + 1.0  # noqa: F821
+
+    with pytest.raises(ti.TaichiNameError) as err:
+        misspelt()
+    line = next(n for n, text in enumerate(open(__file__), 1) if "= not_defined_anywhere" in text)
+    msg = str(err.value)
+    assert f'File "{__file__}", line {line}, in misspelt' in msg and "not_defined_anywhere" in msg
