@@ -217,22 +217,27 @@ class NeighborGrid:
 
     @ti.func
     def for_each_point_neighbor(self, xq, task: ti.template(), ret: ti.template()):
-        """Call ``task(j, x_qj, r_qj, ret)`` for every particle j within 2h of the point xq."""
+        """Call ``task(j, x_qj, r_qj, ret)`` for every particle j within 2h of the point xq.
+
+        The columns of cells are a loop, not unrolled as in the list build: ``task`` is then compiled once
+        per call site instead of once per column (the probes' kernel, with three call sites, took 4.8 s to
+        load from Taichi's cache and 10 s to compile; the list build, run every step, keeps its unrolled
+        columns)."""
         c = self.cell_of(xq)
         r2max = self.support * self.support
-        for dx in ti.static(range(-self.R, self.R + 1)):
-            for dy in ti.static(range(-self.R, self.R + 1)):
-                cx = c[0] + dx
-                cy = c[1] + dy
-                if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
-                    z0 = ti.max(c[2] - self.R, 0)
-                    z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
-                    base = (cx * self.dims[1] + cy) * self.dims[2]
-                    for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
-                        xqj = xq - self.ps.x[j]
-                        r2 = xqj.dot(xqj)
-                        if r2 < r2max:
-                            task(j, xqj, ti.sqrt(r2), ret)
+        w = 2 * self.R + 1
+        for col in range(w * w):
+            cx = c[0] + col // w - self.R
+            cy = c[1] + col % w - self.R
+            if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
+                z0 = ti.max(c[2] - self.R, 0)
+                z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
+                base = (cx * self.dims[1] + cy) * self.dims[2]
+                for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
+                    xqj = xq - self.ps.x[j]
+                    r2 = xqj.dot(xqj)
+                    if r2 < r2max:
+                        task(j, xqj, ti.sqrt(r2), ret)
 
     # ------------------------------------------------------------------ driver
     def update(self):
