@@ -197,7 +197,7 @@ class NeighborGrid:
         self.ps.nbr_count[i] = ti.min(cnt, self.max_neighbors)
 
     @ti.func
-    def column_range(self, c, dx: ti.template(), dy: ti.template()):
+    def column_range(self, c, dx, dy):
         """Index range [start, end) of the particles in the cells (c+dx, c+dy, c_z-R .. c_z+R)."""
         cx = c[0] + dx
         cy = c[1] + dy
@@ -220,24 +220,19 @@ class NeighborGrid:
         """Call ``task(j, x_qj, r_qj, ret)`` for every particle j within 2h of the point xq.
 
         The columns of cells are a loop, not unrolled as in the list build: ``task`` is then compiled once
-        per call site instead of once per column (the probes' kernel, with three call sites, took 4.8 s to
-        load from Taichi's cache and 10 s to compile; the list build, run every step, keeps its unrolled
+        per call site instead of once per column (the probes' kernel, with three call sites, took 4.8-6.0 s
+        to load from Taichi's cache and 10 s to compile; the list build, run every step, keeps its unrolled
         columns)."""
         c = self.cell_of(xq)
         r2max = self.support * self.support
         w = 2 * self.R + 1
         for col in range(w * w):
-            cx = c[0] + col // w - self.R
-            cy = c[1] + col % w - self.R
-            if 0 <= cx < self.dims[0] and 0 <= cy < self.dims[1]:
-                z0 = ti.max(c[2] - self.R, 0)
-                z1 = ti.min(c[2] + self.R, self.dims[2] - 1)
-                base = (cx * self.dims[1] + cy) * self.dims[2]
-                for j in range(self.cell_start[base + z0], self.cell_start[base + z1 + 1]):
-                    xqj = xq - self.ps.x[j]
-                    r2 = xqj.dot(xqj)
-                    if r2 < r2max:
-                        task(j, xqj, ti.sqrt(r2), ret)
+            rng = self.column_range(c, col // w - self.R, col % w - self.R)
+            for j in range(rng[0], rng[1]):
+                xqj = xq - self.ps.x[j]
+                r2 = xqj.dot(xqj)
+                if r2 < r2max:
+                    task(j, xqj, ti.sqrt(r2), ret)
 
     # ------------------------------------------------------------------ driver
     def update(self):
